@@ -1,0 +1,93 @@
+"""Allocation: from a body wrench to rotor speeds and tilt angles (paper 2 eq. 13-15).
+
+``N = A^+ w`` with the constant 6x8 matrix ``A`` of ``geometry.wrench_matrix`` and its
+Moore-Penrose pseudo-inverse, then per rotor ``n_i = (N_l,i^2 + N_v,i^2)^(1/4)`` and
+``alpha_i = atan2(N_l,i, N_v,i)``. The conventional quadrotor uses the 4x4 inverse of its
+mixer instead (``mix_conventional``).
+
+A wrench the vehicle cannot produce still gives finite commands, clipped to the limits,
+and a bit in the returned flags:
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import layout as L
+from .._jit import jit
+from ..geometry import conventional_mixer, wrench_matrix
+
+FLAG_NO_THRUST = 1
+"""The wrench asks for zero or negative thrust along the body's up axis (``Fz >= 0``)."""
+FLAG_ROTOR_LIMIT = 2
+"""A rotor speed was clipped to ``[0, rotor_speed_max]``."""
+FLAG_TILT_LIMIT = 4
+"""A tilt angle was clipped to ``[-tilt_max, tilt_max]``."""
+FLAG_NAMES = {FLAG_NO_THRUST: "no_thrust", FLAG_ROTOR_LIMIT: "rotor_limit",
+              FLAG_TILT_LIMIT: "tilt_limit"}
+
+
+def allocation_pinv(P: np.ndarray) -> np.ndarray:
+    """Pseudo-inverse ``A^+`` (8x6) of the constant allocation matrix."""
+    return np.linalg.pinv(wrench_matrix(P))
+
+
+def mixer_inverse(P: np.ndarray) -> np.ndarray:
+    """Inverse (4x4) of the conventional mixer ``[T, Mx, My, Mz] = M n^2``."""
+    return np.linalg.inv(conventional_mixer(P))
+
+
+@jit
+def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, P: np.ndarray, u: np.ndarray) -> int:
+    """Rotor speeds and tilts for body wrench ``w`` (FRD, N and N m) into command ``u``.
+
+    Returns the flags (``FLAG_*``); the commands are always finite.
+    """
+    flags = 0
+    if w[2] >= 0.0:
+        flags |= FLAG_NO_THRUST
+    nmax, amax = P[L.P_NMAX], P[L.P_TILT_MAX]
+    for i in range(4):
+        nl = 0.0
+        nv = 0.0
+        for k in range(6):
+            nl += A_pinv[2 * i, k] * w[k]
+            nv += A_pinv[2 * i + 1, k] * w[k]
+        n = math.sqrt(math.sqrt(nl * nl + nv * nv))
+        a = math.atan2(nl, nv)
+        if n > nmax:
+            n = nmax
+            flags |= FLAG_ROTOR_LIMIT
+        if a > amax:
+            a = amax
+            flags |= FLAG_TILT_LIMIT
+        elif a < -amax:
+            a = -amax
+            flags |= FLAG_TILT_LIMIT
+        u[L.CMD_ROTOR0 + i] = n
+        u[L.CMD_TILT0 + i] = a
+    return flags
+
+
+@jit
+def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.ndarray,
+                     P: np.ndarray, u: np.ndarray) -> int:
+    """Rotor speeds for total thrust (N) and FRD moments (N m), tilts zero; returns flags."""
+    flags = 0
+    if thrust <= 0.0:
+        flags |= FLAG_NO_THRUST
+    nmax = P[L.P_NMAX]
+    for i in range(4):
+        n2 = M_inv[i, 0] * thrust + M_inv[i, 1] * mx + M_inv[i, 2] * my + M_inv[i, 3] * mz
+        if n2 < 0.0:
+            n2 = 0.0
+            flags |= FLAG_ROTOR_LIMIT
+        n = math.sqrt(n2)
+        if n > nmax:
+            n = nmax
+            flags |= FLAG_ROTOR_LIMIT
+        u[L.CMD_ROTOR0 + i] = n
+        u[L.CMD_TILT0 + i] = 0.0
+    return flags

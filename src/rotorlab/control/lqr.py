@@ -1,0 +1,148 @@
+"""LQR pose control of the tilt-rotor after nonlinear separation (paper 2, section 2).
+
+Design (``design_lqr``): each axis of the linear dynamic part (eq. 10) is a double
+integrator; the state-space models of eq. 17/18 (position, input ``dU_F`` in N, ``B = 1/m``)
+and eq. 20/21 (attitude, input ``U_M`` in N m, ``B = 1/I``) with the weights of eq. 25 give
+``K = R^-1 B' P`` where ``A'P + PA - P B R^-1 B' P + Q = 0`` (eq. 23 corrected), solved by
+``scipy.linalg.solve_continuous_are``.
+
+Law (``lqr_control``), NED / FRD:
+
+    X_p = [x - x_d, dx - dx_d, y - y_d, ..., dz - dz_d]
+    U_F = [0, 0, -m g] - K_p X_p  (+ m ddP_d with feed-forward)      (eq. 16 corrected, 24)
+    X_T = [phi - phi_d, dphi - dphi_d, ...]    (Euler angles and Euler rates, rad, rad/s)
+    U_M = -K_T X_T  (+ I ddTheta_d with feed-forward)                (eq. 19, 24)
+    w   = [R^T U_F; U_M]  ->  allocation (eq. 13-15)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .. import layout as L
+from .._jit import jit
+from ..frames import quat_to_rotation
+from ..models.dynamics import attitude_state
+from .allocation import allocate_tilt, allocation_pinv
+
+C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
+
+PAPER_Q_POS = (81.7, 12.4, 81.7, 12.4, 81.7, 12.4)
+PAPER_Q_ATT = (15.0, 2.8, 15.0, 2.8, 15.0, 2.8)
+PAPER_R = (1.0, 1.0, 1.0)
+
+
+def position_model(mass: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(A_p, B_p)`` of paper 2 eq. 18; state ``[e_x, de_x, e_y, de_y, e_z, de_z]``."""
+    A = np.kron(np.eye(3), np.array([[0.0, 1.0], [0.0, 0.0]]))
+    B = np.zeros((6, 3))
+    B[1, 0] = B[3, 1] = B[5, 2] = 1.0 / mass
+    return A, B
+
+
+def attitude_model(ixx: float, iyy: float, izz: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(A_T, B_T)`` of paper 2 eq. 21; state ``[e_phi, de_phi, e_theta, ..., de_psi]``."""
+    A = np.kron(np.eye(3), np.array([[0.0, 1.0], [0.0, 0.0]]))
+    B = np.zeros((6, 3))
+    B[1, 0], B[3, 1], B[5, 2] = 1.0 / ixx, 1.0 / iyy, 1.0 / izz
+    return A, B
+
+
+def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray,
+                                                                                 np.ndarray]:
+    """Continuous LQR: ``(K, P)`` with ``K = R^-1 B' P`` and ``P`` the CARE solution."""
+    P = scipy.linalg.solve_continuous_are(A, B, Q, R)
+    K = np.linalg.solve(R, B.T @ P)
+    return K, P
+
+
+@dataclass(frozen=True)
+class LQRConfig:
+    """LQR weights (diagonals of eq. 25) and options.
+
+    Attributes:
+        q_position, r_position: diagonal of ``Q_p`` (6) and ``R_p`` (3).
+        q_attitude, r_attitude: diagonal of ``Q_T`` (6) and ``R_T`` (3).
+        feedforward: add the reference's acceleration (``m ddP_d``, ``I ddTheta_d``); the
+            paper's law has none.
+    """
+
+    q_position: tuple[float, ...] = PAPER_Q_POS
+    r_position: tuple[float, ...] = PAPER_R
+    q_attitude: tuple[float, ...] = PAPER_Q_ATT
+    r_attitude: tuple[float, ...] = PAPER_R
+    feedforward: bool = False
+
+    def gains(self, mass: float, ixx: float, iyy: float, izz: float) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
+        """``(K_p, K_T)``, each 3x6."""
+        Kp, _ = lqr_gain(*position_model(mass), np.diag(self.q_position),
+                         np.diag(self.r_position))
+        Kt, _ = lqr_gain(*attitude_model(ixx, iyy, izz), np.diag(self.q_attitude),
+                         np.diag(self.r_attitude))
+        return Kp, Kt
+
+    def pack(self, P: np.ndarray, nc: int) -> np.ndarray:
+        """Controller vector for vehicle parameters ``P``."""
+        Kp, Kt = self.gains(P[L.P_MASS], P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ])
+        C = np.zeros(nc)
+        C[C_KPOS:C_KPOS + 18] = Kp.ravel()
+        C[C_KATT:C_KATT + 18] = Kt.ravel()
+        C[C_APINV:C_APINV + 48] = allocation_pinv(P).ravel()
+        C[C_FF] = float(self.feedforward)
+        return C
+
+
+def closed_loop_poles(config: LQRConfig, mass: float, ixx: float, iyy: float,
+                      izz: float) -> dict[str, np.ndarray]:
+    """Eigenvalues of ``A - B K`` of the position and attitude loops (1/s)."""
+    Kp, Kt = config.gains(mass, ixx, iyy, izz)
+    Ap, Bp = position_model(mass)
+    At, Bt = attitude_model(ixx, iyy, izz)
+    return {"position": np.linalg.eigvals(Ap - Bp @ Kp),
+            "attitude": np.linalg.eigvals(At - Bt @ Kt)}
+
+
+@jit
+def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
+                aux: np.ndarray) -> None:
+    """LQR + allocation: command ``u``; ``aux = [Fx, Fy, Fz, Mx, My, Mz, flags, 0]`` (body
+    wrench demanded, FRD)."""
+    m = P[L.P_MASS]
+    ff = C[C_FF] != 0.0
+    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
+    ep = np.empty(6)
+    et = np.empty(6)
+    att = (phi, theta, psi)
+    rates = (dphi, dtheta, dpsi)
+    for k in range(3):
+        ep[2 * k] = x[L.PX + k] - r[L.R_POS0 + k]
+        ep[2 * k + 1] = x[L.VX + k] - r[L.R_VEL0 + k]
+        e = att[k] - r[L.R_ATT0 + k]
+        if k == 2:
+            e = (e + np.pi) % (2.0 * np.pi) - np.pi
+        et[2 * k] = e
+        et[2 * k + 1] = rates[k] - r[L.R_ATT_RATE0 + k]
+    uf = np.zeros(3)
+    um = np.zeros(3)
+    inertia = (P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ])
+    for i in range(3):
+        for j in range(6):
+            uf[i] -= C[C_KPOS + 6 * i + j] * ep[j]
+            um[i] -= C[C_KATT + 6 * i + j] * et[j]
+        if ff:
+            uf[i] += m * r[L.R_ACC0 + i]
+            um[i] += inertia[i] * r[L.R_ATT_ACC0 + i]
+    uf[2] -= m * P[L.P_G]
+    R = quat_to_rotation(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
+    w = np.empty(6)
+    for i in range(3):
+        w[i] = R[0, i] * uf[0] + R[1, i] * uf[1] + R[2, i] * uf[2]
+        w[3 + i] = um[i]
+    flags = allocate_tilt(w, C[C_APINV:C_APINV + 48].reshape((8, 6)), P, u)
+    aux[0:6] = w
+    aux[6] = flags
+    aux[7] = 0.0

@@ -1,0 +1,165 @@
+"""Backstepping sliding-mode control of the conventional quadrotor (paper 1, corrected).
+
+For each axis with state ``(x, dx)`` and reference ``(x_d, dx_d, ddx_d)`` (eq. 20-22):
+
+    z1 = x_d - x,     S = z2 = dx - dx_d - alpha z1,
+    a  = -q sat(S) - k S + ddx_d + alpha (dx_d - dx)        (the acceleration that makes
+                                                             dS/dt = -q sat(S) - k S)
+    V  = z1^2 / 2 + S^2 / 2                                 (eq. 21, 25)
+
+``sat`` is ``sign`` (the paper) or the boundary layer ``clip(S / eps, -1, 1)``. Then, in the
+library's NED / FRD frames (the paper's z-up laws are the same laws under the half turn about
+x, see ``geometry``), with the paper's design model eq. 9 / 17:
+
+    T  = m (g - a_z) / (cos phi cos theta)                          (U1, eq. 27 with S_z)
+    Mx = Ixx a_phi   - dtheta dpsi (Iyy - Izz)                      (U2 = Mx / d, b1 = d/Ixx)
+    My = Iyy a_theta - dphi dpsi (Izz - Ixx)                        (U3 law with a3, not a4)
+    Mz = Izz a_psi   - dphi dtheta (Ixx - Iyy)                      (U4: b3 = 1/Izz, x6)
+
+The paper leaves out the x/y loops. In ``position`` mode they are the same construction on x
+and y with their own gains, giving ``a_x, a_y``; eq. 19 (corrected) says the thrust direction
+``R e3 = (u_x, u_y, .)`` with ``u_x = -m a_x / T``, ``u_y = -m a_y / T`` in NED, so
+
+    phi_d   = asin(sat1(u_x sin psi_d - u_y cos psi_d))
+    theta_d = asin(sat1((u_x cos psi_d + u_y sin psi_d) / cos phi_d))
+
+both limited to ``max_tilt``; their derivatives are taken as zero in the attitude loop.
+In ``attitude`` mode the roll and pitch references come from the reference directly.
+Rotor speeds follow from the inverse of the geometry's mixer.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import layout as L
+from .._jit import jit
+from ..models.dynamics import attitude_state
+from .allocation import mix_conventional, mixer_inverse
+
+# controller parameter vector (shared length NC with every controller)
+C_MODE, C_ATT, C_ALT, C_XY, C_EPS, C_MAX_TILT, C_MINV = 0, 1, 4, 7, 10, 11, 12
+MODE_ATTITUDE, MODE_POSITION = 0, 1
+SMC_MODES = {"attitude": MODE_ATTITUDE, "position": MODE_POSITION}
+
+
+@dataclass(frozen=True)
+class SMCGains:
+    """Gains of one loop group: ``k`` (1/s), ``q`` (units of acceleration), ``alpha`` (1/s)."""
+
+    k: float
+    q: float
+    alpha: float
+
+
+@dataclass(frozen=True)
+class SMCConfig:
+    """Backstepping SMC settings.
+
+    Attributes:
+        mode: ``"attitude"`` (roll/pitch from the reference) or ``"position"`` (x/y loops).
+        attitude, altitude, xy: gains of the roll/pitch/yaw, altitude and x/y loops.
+        boundary_layer: ``eps`` of ``sat(S / eps)``; 0 gives the paper's ``sign``.
+        max_tilt: limit of the roll and pitch the x/y loops may ask for, rad.
+    """
+
+    mode: str = "attitude"
+    attitude: SMCGains = SMCGains(5.0, 1.0, 3.0)
+    altitude: SMCGains = SMCGains(5.0, 1.0, 3.0)
+    xy: SMCGains = SMCGains(1.0, 0.1, 0.5)
+    boundary_layer: float = 0.0
+    max_tilt: float = math.radians(30.0)
+
+    def pack(self, P: np.ndarray, nc: int) -> np.ndarray:
+        """Controller vector for vehicle parameters ``P``."""
+        C = np.zeros(nc)
+        C[C_MODE] = SMC_MODES[self.mode]
+        for off, g in ((C_ATT, self.attitude), (C_ALT, self.altitude), (C_XY, self.xy)):
+            C[off:off + 3] = (g.k, g.q, g.alpha)
+        C[C_EPS] = self.boundary_layer
+        C[C_MAX_TILT] = self.max_tilt
+        C[C_MINV:C_MINV + 16] = mixer_inverse(P).ravel()
+        return C
+
+
+@jit
+def _sat(s: float, eps: float) -> float:
+    if eps > 0.0:
+        v = s / eps
+        return 1.0 if v > 1.0 else (-1.0 if v < -1.0 else v)
+    return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+
+
+@jit
+def sliding_axis(x: float, dx: float, xd: float, dxd: float, ddxd: float, k: float,
+                 q: float, alpha: float, eps: float, wrap: bool) -> tuple[float, float, float]:
+    """One axis of the backstepping SMC: ``(a, S, V)`` (see the module docstring)."""
+    z1 = xd - x
+    if wrap:
+        z1 = (z1 + math.pi) % (2.0 * math.pi) - math.pi
+    s = dx - dxd - alpha * z1
+    a = -q * _sat(s, eps) - k * s + ddxd + alpha * (dxd - dx)
+    return a, s, 0.5 * z1 * z1 + 0.5 * s * s
+
+
+@jit
+def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
+                aux: np.ndarray) -> None:
+    """Backstepping SMC: command ``u`` and ``aux = [S_phi, S_theta, S_psi, S_x, S_y, S_z,
+    V, flags]`` for state ``x`` and reference ``r``."""
+    m, g = P[L.P_MASS], P[L.P_G]
+    ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
+    eps = C[C_EPS]
+    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
+
+    az, sz, vz = sliding_axis(x[L.PZ], x[L.VZ], r[L.R_POS0 + 2], r[L.R_VEL0 + 2],
+                              r[L.R_ACC0 + 2], C[C_ALT], C[C_ALT + 1], C[C_ALT + 2], eps,
+                              False)
+    cc = math.cos(phi) * math.cos(theta)
+    if cc < 0.1:
+        cc = 0.1
+    thrust = m * (g - az) / cc
+
+    phi_d, theta_d, psi_d = r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2]
+    dphi_d, dtheta_d = r[L.R_ATT_RATE0], r[L.R_ATT_RATE0 + 1]
+    ddphi_d, ddtheta_d = r[L.R_ATT_ACC0], r[L.R_ATT_ACC0 + 1]
+    v_total = vz
+    sx = 0.0
+    sy = 0.0
+    if int(C[C_MODE]) == MODE_POSITION:
+        kx, qx, alx = C[C_XY], C[C_XY + 1], C[C_XY + 2]
+        ax, sx, vx = sliding_axis(x[L.PX], x[L.VX], r[L.R_POS0], r[L.R_VEL0], r[L.R_ACC0],
+                                  kx, qx, alx, eps, False)
+        ay, sy, vy = sliding_axis(x[L.PY], x[L.VY], r[L.R_POS0 + 1], r[L.R_VEL0 + 1],
+                                  r[L.R_ACC0 + 1], kx, qx, alx, eps, False)
+        v_total += vx + vy
+        t_pos = thrust if thrust > 1e-6 else 1e-6
+        ux, uy = -m * ax / t_pos, -m * ay / t_pos
+        sp, cp = math.sin(psi_d), math.cos(psi_d)
+        sphi = min(max(ux * sp - uy * cp, -1.0), 1.0)
+        phi_d = math.asin(sphi)
+        sth = min(max((ux * cp + uy * sp) / math.cos(phi_d), -1.0), 1.0)
+        theta_d = math.asin(sth)
+        lim = C[C_MAX_TILT]
+        phi_d = min(max(phi_d, -lim), lim)
+        theta_d = min(max(theta_d, -lim), lim)
+        dphi_d = dtheta_d = ddphi_d = ddtheta_d = 0.0
+
+    k, q, al = C[C_ATT], C[C_ATT + 1], C[C_ATT + 2]
+    aphi, sphi_, vphi = sliding_axis(phi, dphi, phi_d, dphi_d, ddphi_d, k, q, al, eps, False)
+    ath, sth_, vth = sliding_axis(theta, dtheta, theta_d, dtheta_d, ddtheta_d, k, q, al, eps,
+                                  False)
+    aps, sps, vps = sliding_axis(psi, dpsi, psi_d, r[L.R_ATT_RATE0 + 2], r[L.R_ATT_ACC0 + 2],
+                                 k, q, al, eps, True)
+    v_total += vphi + vth + vps
+    mx = ixx * aphi - dtheta * dpsi * (iyy - izz)
+    my = iyy * ath - dphi * dpsi * (izz - ixx)
+    mz = izz * aps - dphi * dtheta * (ixx - iyy)
+    flags = mix_conventional(thrust, mx, my, mz, C[C_MINV:C_MINV + 16].reshape((4, 4)), P, u)
+    aux[0], aux[1], aux[2] = sphi_, sth_, sps
+    aux[3], aux[4], aux[5] = sx, sy, sz
+    aux[6] = v_total
+    aux[7] = flags

@@ -1,0 +1,124 @@
+"""Rotations and attitude kinematics (CONVENTIONS.md).
+
+World frame NED, body frame FRD, Euler ZYX: ``R_world_from_body = Rz(psi) Ry(theta) Rx(phi)``.
+Quaternions are ``[w, x, y, z]`` and rotate body vectors into the world frame.
+Every function is compiled and works on one vehicle; batches loop over it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import jit
+
+
+@jit
+def rot_x(a: float) -> np.ndarray:
+    """Elementary rotation about x by ``a`` rad (active, right-handed)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@jit
+def rot_y(a: float) -> np.ndarray:
+    """Elementary rotation about y by ``a`` rad."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+@jit
+def rot_z(a: float) -> np.ndarray:
+    """Elementary rotation about z by ``a`` rad."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@jit
+def euler_to_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """``R_world_from_body = Rz(psi) Ry(theta) Rx(phi)`` (paper 1 eq. 5, corrected)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array([
+        [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+        [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+        [-st, sf * ct, cf * ct],
+    ])
+
+
+@jit
+def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Unit quaternion ``[w, x, y, z]`` of the ZYX Euler angles (rad)."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    return np.array([
+        cp * ct * cf + sp * st * sf,
+        cp * ct * sf - sp * st * cf,
+        cp * st * cf + sp * ct * sf,
+        sp * ct * cf - cp * st * sf,
+    ])
+
+
+@jit
+def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
+    """Rotation matrix (body to world) of a quaternion; the quaternion is normalised first."""
+    nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w, x, y, z = qw / nrm, qx / nrm, qy / nrm, qz / nrm
+    return np.array([
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+    ])
+
+
+@jit
+def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
+    """ZYX Euler angles ``(phi, theta, psi)`` in rad of a quaternion.
+
+    ``theta`` lies in [-pi/2, pi/2]; at exactly +-90 deg pitch roll and yaw are not
+    separable and the split returned is the one ``atan2`` gives.
+    """
+    nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    w, x, y, z = qw / nrm, qx / nrm, qy / nrm, qz / nrm
+    s = 2.0 * (w * y - x * z)
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = math.asin(s)
+    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return phi, theta, psi
+
+
+@jit
+def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
+    """``W(phi, theta)`` with ``d(phi, theta, psi)/dt = W omega`` (CONVENTIONS.md)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    return np.array([
+        [1.0, sf * tt, cf * tt],
+        [0.0, cf, -sf],
+        [0.0, sf / ct, cf / ct],
+    ])
+
+
+@jit
+def body_rates_from_euler_rates(phi: float, theta: float, dphi: float, dtheta: float,
+                                dpsi: float) -> tuple[float, float, float]:
+    """``omega = W^-1 dTheta`` (paper 1 eq. 3); defined at every attitude."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    p = dphi - st * dpsi
+    q = cf * dtheta + sf * ct * dpsi
+    r = -sf * dtheta + cf * ct * dpsi
+    return p, q, r
+
+
+@jit
+def skew(a: np.ndarray) -> np.ndarray:
+    """``S(a)`` with ``S(a) b = a x b`` (paper 1 eq. 6, corrected)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])

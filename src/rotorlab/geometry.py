@@ -1,0 +1,136 @@
+"""Rotor geometry and every effectiveness matrix computed from it (never typed in).
+
+A vehicle has four rotors. Rotor ``i`` sits at ``O_i = Rz(a_i) [l, 0, 0]`` in the body frame
+(FRD), its frame is ``B_R_Ri = Rz(a_i) Rx(alpha_i)`` (it tilts about its own arm), it pushes
+with ``T_i = [0, 0, -k_f n_i^2]`` and its drag reacts on the body with
+``Q_i = [0, 0, s_i k_m n_i^2]``, both in the rotor frame (paper 2 eq. 2, 5). ``s_i = +1``
+means the rotor spins about its -z axis (anticlockwise seen from above), so its drag
+pushes the body clockwise seen from above.
+
+With ``N_l,i = n_i^2 sin(alpha_i)`` and ``N_v,i = n_i^2 cos(alpha_i)`` (paper 2 eq. 13) the
+wrench is linear: ``[F; M] = A N`` with the constant 6x8 matrix ``A``. A conventional
+quadrotor is the same vehicle with every ``alpha_i = 0``: its mixer is the ``N_v`` columns.
+
+Layouts shipped (arm angles ``a_i`` in deg, spin signs ``s_i``):
+
+* ``tilt_plus`` (paper 2): rotor 1 front, 2 right, 3 back, 4 left, ``a_i = (i-1) 90``,
+  ``s_i = (-1)^(i-1)``.
+* ``paper1_plus`` (paper 1): rotor 1 right, 2 front, 3 left, 4 back, ``a = (90, 0, -90, 180)``,
+  ``s = (-1, +1, -1, +1)``. Paper 1 writes z up (x forward, y left, z up); its body axes map
+  onto FRD by a half turn about x, so its ``U2`` is the FRD roll moment over ``d``, its ``U3``
+  is minus the FRD pitch moment over ``d`` and its ``U4`` minus the FRD yaw moment. With this
+  layout eq. 10 follows exactly (``paper1_mixer``), rotors 1 and 3 rolling, 2 and 4 pitching.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import layout as L
+from ._jit import jit
+
+
+@dataclass(frozen=True)
+class RotorGeometry:
+    """Where the four rotors are and which way they spin.
+
+    Attributes:
+        arm_length: distance ``l`` from the centre of mass to each rotor hub, m.
+        arm_angles: angle ``a_i`` of each arm from body x towards body y (FRD), rad.
+        spins: drag-torque sign ``s_i`` of each rotor, +1 or -1.
+    """
+
+    arm_length: float
+    arm_angles: tuple[float, float, float, float]
+    spins: tuple[float, float, float, float]
+
+
+LAYOUTS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "tilt_plus": ((0.0, 90.0, 180.0, 270.0), (1.0, -1.0, 1.0, -1.0)),
+    "paper1_plus": ((90.0, 0.0, -90.0, 180.0), (-1.0, 1.0, -1.0, 1.0)),
+}
+"""Named layouts: arm angles in degrees and spin signs."""
+
+
+def layout_geometry(name: str, arm_length: float) -> RotorGeometry:
+    """The named layout of ``LAYOUTS`` with arm length ``arm_length`` (m)."""
+    angles, spins = LAYOUTS[name]
+    return RotorGeometry(arm_length, tuple(math.radians(a) for a in angles), spins)  # type: ignore[arg-type]
+
+
+@jit
+def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float, out: np.ndarray) -> None:
+    """Add rotor ``i``'s force and moment (body FRD, N and N m) to ``out[0:6]``.
+
+    ``n_l = n^2 sin(alpha)``, ``n_v = n^2 cos(alpha)`` in rad^2/s^2. This is the single
+    place where thrust and drag torque turn into a body wrench.
+    """
+    a = P[L.P_ARM_ANGLE0 + i]
+    ca, sa = math.cos(a), math.sin(a)
+    kf, km, arm = P[L.P_KF], P[L.P_KM], P[L.P_ARM]
+    s = P[L.P_SPIN0 + i]
+    # rotor-frame vectors [0, n_l, -n_v] (thrust / k_f) and [0, -n_l, n_v] (drag / k_m),
+    # rotated by Rz(a): Rz(a) [0, y, z] = [-sa y, ca y, z]
+    fx, fy, fz = -sa * kf * n_l, ca * kf * n_l, -kf * n_v
+    ox, oy = arm * ca, arm * sa
+    out[0] += fx
+    out[1] += fy
+    out[2] += fz
+    # O x F with O = [ox, oy, 0], plus the drag torque
+    out[3] += oy * fz + s * km * (sa * n_l)
+    out[4] += -ox * fz + s * km * (-ca * n_l)
+    out[5] += ox * fy - oy * fx + s * km * n_v
+
+
+@jit
+def _wrench_matrix(P: np.ndarray) -> np.ndarray:
+    A = np.zeros((6, 8))
+    col = np.zeros(6)
+    for i in range(4):
+        for j in range(2):
+            col[:] = 0.0
+            if j == 0:
+                rotor_wrench(P, i, 1.0, 0.0, col)
+            else:
+                rotor_wrench(P, i, 0.0, 1.0, col)
+            A[:, 2 * i + j] = col
+    return A
+
+
+def wrench_matrix(P: np.ndarray) -> np.ndarray:
+    """Constant 6x8 matrix ``A`` of paper 2 eq. 13 (corrected).
+
+    Rows: body ``Fx, Fy, Fz`` (N) and ``Mx, My, Mz`` (N m), FRD. Columns:
+    ``N_l1, N_v1, ..., N_l4, N_v4`` (rad^2/s^2). ``P`` is a packed parameter vector.
+    """
+    return _wrench_matrix(np.asarray(P, dtype=np.float64))
+
+
+def tilt_effectiveness(P: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """6x4 ``A(alpha)`` of paper 2 eq. 11-12 (corrected): wrench = ``A(alpha) n^2``."""
+    A8 = wrench_matrix(P)
+    alpha = np.asarray(alpha, dtype=np.float64)
+    return A8[:, 0::2] * np.sin(alpha) + A8[:, 1::2] * np.cos(alpha)
+
+
+def conventional_mixer(P: np.ndarray) -> np.ndarray:
+    """4x4 matrix from ``n_i^2`` to ``[T, Mx, My, Mz]`` with all tilts at zero.
+
+    ``T = -Fz`` is the total thrust (N, positive up the body); moments in FRD (N m).
+    """
+    A0 = wrench_matrix(P)[:, 1::2]
+    return np.vstack([-A0[2], A0[3], A0[4], A0[5]])
+
+
+def paper1_mixer(P: np.ndarray) -> np.ndarray:
+    """Paper 1's eq. 10 matrix, obtained from the geometry: ``[U1..U4] = M [w1^2..w4^2]``.
+
+    Converts the FRD mixer to the paper's z-up body axes: ``U1 = T``, ``U2 = Mx / d``,
+    ``U3 = -My / d``, ``U4 = -Mz``.
+    """
+    M = conventional_mixer(P)
+    d = P[L.P_ARM]
+    return np.vstack([M[0], M[1] / d, -M[2] / d, -M[3]])

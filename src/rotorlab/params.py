@@ -1,0 +1,304 @@
+"""Vehicle parameters and model options: frozen, validated dataclasses with units, presets
+shipped as TOML files inside the package, and packing into the kernels' flat vector.
+
+Every key of a preset maps onto a field here; a missing key, an unknown key or an impossible
+value raises :class:`~rotorlab.errors.ConfigError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import layout as L
+from .errors import ConfigError
+from .geometry import LAYOUTS, RotorGeometry, layout_geometry
+
+# --------------------------------------------------------------------------- vehicle
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """DC motor of paper 1 eq. 13: ``dn/dt = b V - beta0 - beta1 n - beta2 n^2``.
+
+    Attributes:
+        b: input gain, rad/s^2 per V.  beta0: friction, rad/s^2.  beta1: 1/s.
+        beta2: rad^-1.  voltage_max: supply voltage limit, V.
+    """
+
+    b: float
+    beta0: float
+    beta1: float
+    beta2: float
+    voltage_max: float
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of one vehicle, SI units.
+
+    Attributes:
+        name: preset name.
+        mass: total mass m, kg.
+        g: gravity, m/s^2 (acts along +z of NED).
+        ixx, iyy, izz: principal moments of inertia about body x, y, z (FRD), kg m^2.
+        k_f: thrust coefficient, N/(rad/s)^2 (paper 1 ``K_p``).
+        k_m: drag-torque coefficient, N m/(rad/s)^2 (paper 1 ``K_d``).
+        j_rotor: rotor inertia about its spin axis, kg m^2 (paper 1 ``J_r``, paper 2 ``J_p``).
+        j_tilt: inertia of a tilting rotor group about its arm, kg m^2 (paper 2 ``J_alpha``).
+        geometry: rotor layout (arm length in m, arm angles in rad, spin signs).
+        layout: name of the layout in :data:`rotorlab.geometry.LAYOUTS`.
+        rotor_speed_max: rotor speed limit, rad/s.
+        tilt_max: tilt-angle limit, rad (0 for fixed rotors).
+        tilt_rate_max: tilt-rate limit of the servos, rad/s.
+        rotor_tau: time constant of the first-order rotor model, s.
+        servo_tau: time constant of the first-order servo model, s.
+        servo_wn, servo_zeta: natural frequency (rad/s) and damping of the second-order servo.
+        motor: DC motor constants, or ``None`` when the vehicle has none.
+        source: where the numbers come from.
+    """
+
+    name: str
+    mass: float
+    g: float
+    ixx: float
+    iyy: float
+    izz: float
+    k_f: float
+    k_m: float
+    j_rotor: float
+    j_tilt: float
+    geometry: RotorGeometry
+    layout: str
+    rotor_speed_max: float
+    tilt_max: float
+    tilt_rate_max: float
+    rotor_tau: float
+    servo_tau: float
+    servo_wn: float
+    servo_zeta: float
+    motor: MotorParams | None = None
+    source: str = ""
+
+    @property
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed at which four vertical rotors carry the weight, rad/s."""
+        return math.sqrt(self.mass * self.g / (4.0 * self.k_f))
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """Inertia matrix ``diag(ixx, iyy, izz)``, kg m^2."""
+        return np.diag([self.ixx, self.iyy, self.izz])
+
+    @property
+    def arm_length(self) -> float:
+        """Arm length ``l``, m."""
+        return self.geometry.arm_length
+
+    def with_values(self, **changes: Any) -> "VehicleParams":
+        """A copy with some fields changed; ``arm_length`` changes the geometry."""
+        if "arm_length" in changes:
+            g = self.geometry
+            changes["geometry"] = RotorGeometry(float(changes.pop("arm_length")),
+                                                g.arm_angles, g.spins)
+        return replace(self, **changes)
+
+
+# --------------------------------------------------------------------------- model options
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Which terms the plant includes and how the actuators behave.
+
+    Attributes:
+        variant: ``"full"`` (Newton-Euler rigid body with quaternion kinematics) or
+            ``"simplified"`` (the papers' eq. 9: small-angle kinematics ``dTheta/dt = Omega``,
+            attitude integrated from the Euler rates).
+        rigid_coupling: include ``omega x I omega`` (paper 1 eq. 9 keeps it, paper 2 eq. 9
+            drops it).
+        gyroscopic: include the rotors' gyroscopic torque (``J_r`` / ``J_p``).
+        servo_reaction: include the tilt servos' reaction torque ``-J_alpha d2alpha/dt2``.
+        rotor_model: ``"ideal"``, ``"first_order"`` or ``"dc_motor"``.
+        servo_model: ``"ideal"``, ``"first_order"`` or ``"second_order"``.
+        motor_speed_gain: proportional gain of the rotor-speed loop that drives the DC motor,
+            V per rad/s, on top of the steady-state inversion (0: inversion alone).
+    """
+
+    variant: str = "full"
+    rigid_coupling: bool = True
+    gyroscopic: bool = True
+    servo_reaction: bool = True
+    rotor_model: str = "ideal"
+    servo_model: str = "ideal"
+    motor_speed_gain: float = 0.05
+
+
+MODEL_VARIANTS = ("full", "simplified")
+
+
+def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
+    """The kernels' flat parameter vector (layout ``rotorlab.layout.PARAM_NAMES``)."""
+    P = np.zeros(L.NP)
+    g = vehicle.geometry
+    P[L.P_MASS], P[L.P_G] = vehicle.mass, vehicle.g
+    P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ] = vehicle.ixx, vehicle.iyy, vehicle.izz
+    P[L.P_KF], P[L.P_KM], P[L.P_ARM] = vehicle.k_f, vehicle.k_m, g.arm_length
+    P[L.P_JR], P[L.P_JA] = vehicle.j_rotor, vehicle.j_tilt
+    P[L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4] = g.arm_angles
+    P[L.P_SPIN0:L.P_SPIN0 + 4] = g.spins
+    P[L.P_NMAX], P[L.P_TILT_MAX] = vehicle.rotor_speed_max, vehicle.tilt_max
+    P[L.P_TILT_RATE_MAX] = vehicle.tilt_rate_max
+    if vehicle.motor is not None:
+        m = vehicle.motor
+        P[L.P_MB], P[L.P_MBETA0], P[L.P_MBETA1], P[L.P_MBETA2] = m.b, m.beta0, m.beta1, m.beta2
+        P[L.P_VMAX] = m.voltage_max
+    P[L.P_MKW] = model.motor_speed_gain
+    P[L.P_ROTOR_TAU], P[L.P_SERVO_TAU] = vehicle.rotor_tau, vehicle.servo_tau
+    P[L.P_SERVO_WN], P[L.P_SERVO_ZETA] = vehicle.servo_wn, vehicle.servo_zeta
+    P[L.P_SMALL_ANGLE] = 1.0 if model.variant == "simplified" else 0.0
+    P[L.P_RIGID_COUPLING] = float(model.rigid_coupling)
+    P[L.P_GYRO] = float(model.gyroscopic)
+    P[L.P_SERVO_REACTION] = float(model.servo_reaction)
+    P[L.P_ROTOR_MODEL] = L.ROTOR_MODELS[model.rotor_model]
+    P[L.P_SERVO_MODEL] = L.SERVO_MODELS[model.servo_model]
+    return P
+
+
+# --------------------------------------------------------------------------- TOML loading
+
+UNITS: dict[str, str] = {
+    "mass": "kg", "g": "m/s^2", "ixx": "kg m^2", "iyy": "kg m^2", "izz": "kg m^2",
+    "k_f": "N/(rad/s)^2", "k_m": "N m/(rad/s)^2", "j_rotor": "kg m^2", "j_tilt": "kg m^2",
+    "arm_length": "m", "layout": "", "rotor_speed_max": "rad/s", "tilt_max_deg": "deg",
+    "tilt_rate_max": "rad/s", "rotor_tau": "s", "servo_tau": "s", "servo_wn": "rad/s",
+    "servo_zeta": "-", "b": "rad/s^2/V", "beta0": "rad/s^2", "beta1": "1/s",
+    "beta2": "1/rad", "voltage_max": "V",
+}
+"""Unit of every preset key (SI; ``_deg`` keys in degrees)."""
+
+_POSITIVE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "arm_length",
+             "rotor_speed_max", "tilt_rate_max", "rotor_tau", "servo_tau", "servo_wn",
+             "servo_zeta")
+_NON_NEGATIVE = ("j_rotor", "j_tilt", "tilt_max_deg")
+_VEHICLE_KEYS = _POSITIVE + _NON_NEGATIVE + ("layout",)
+_MOTOR_KEYS = ("b", "beta0", "beta1", "beta2", "voltage_max")
+_PRESET_TOP = ("name", "description", "source", "vehicle", "motor")
+
+
+def _number(src: str, key: str, value: Any, *, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(src, key, f"must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(src, key, f"must be finite, got {value!r}")
+    if positive and v <= 0.0:
+        raise ConfigError(src, key, f"must be positive, got {value!r}")
+    if not positive and v < 0.0:
+        raise ConfigError(src, key, f"must not be negative, got {value!r}")
+    return v
+
+
+def check_keys(src: str, prefix: str, table: Mapping[str, Any], allowed: tuple[str, ...],
+               required: tuple[str, ...] = ()) -> None:
+    """Reject unknown and missing keys of one TOML table, naming ``prefix.key``."""
+    for k in table:
+        if k not in allowed:
+            raise ConfigError(src, prefix + k, f"unknown key (allowed: {', '.join(allowed)})")
+    for k in required:
+        if k not in table:
+            raise ConfigError(src, prefix + k, "missing key")
+
+
+def vehicle_from_dict(data: Mapping[str, Any], src: str) -> VehicleParams:
+    """Build and validate a :class:`VehicleParams` from a preset's parsed TOML."""
+    check_keys(src, "", data, _PRESET_TOP, ("name", "vehicle"))
+    veh = data["vehicle"]
+    if not isinstance(veh, Mapping):
+        raise ConfigError(src, "vehicle", "must be a table")
+    check_keys(src, "vehicle.", veh, _VEHICLE_KEYS, _VEHICLE_KEYS)
+    v = {k: _number(src, "vehicle." + k, veh[k], positive=True) for k in _POSITIVE}
+    v.update({k: _number(src, "vehicle." + k, veh[k], positive=False) for k in _NON_NEGATIVE})
+    lay = veh["layout"]
+    if lay not in LAYOUTS:
+        raise ConfigError(src, "vehicle.layout",
+                          f"unknown layout {lay!r} (known: {', '.join(LAYOUTS)})")
+    if v["tilt_max_deg"] >= 90.0:
+        raise ConfigError(src, "vehicle.tilt_max_deg", "must be below 90 deg")
+    motor = None
+    if "motor" in data:
+        mt = data["motor"]
+        if not isinstance(mt, Mapping):
+            raise ConfigError(src, "motor", "must be a table")
+        check_keys(src, "motor.", mt, _MOTOR_KEYS, _MOTOR_KEYS)
+        mv = {k: _number(src, "motor." + k, mt[k], positive=k in ("b", "voltage_max"))
+              for k in _MOTOR_KEYS}
+        motor = MotorParams(**mv)
+    geometry = layout_geometry(lay, v["arm_length"])
+    return VehicleParams(
+        name=str(data["name"]), mass=v["mass"], g=v["g"], ixx=v["ixx"], iyy=v["iyy"],
+        izz=v["izz"], k_f=v["k_f"], k_m=v["k_m"], j_rotor=v["j_rotor"], j_tilt=v["j_tilt"],
+        geometry=geometry, layout=lay, rotor_speed_max=v["rotor_speed_max"],
+        tilt_max=math.radians(v["tilt_max_deg"]), tilt_rate_max=v["tilt_rate_max"],
+        rotor_tau=v["rotor_tau"], servo_tau=v["servo_tau"], servo_wn=v["servo_wn"],
+        servo_zeta=v["servo_zeta"], motor=motor, source=str(data.get("source", "")))
+
+
+def vehicle_to_dict(v: VehicleParams) -> dict[str, Any]:
+    """Inverse of :func:`vehicle_from_dict` (what ``scenario.toml`` and ``params`` show)."""
+    d: dict[str, Any] = {"name": v.name, "source": v.source, "vehicle": {
+        "mass": v.mass, "g": v.g, "ixx": v.ixx, "iyy": v.iyy, "izz": v.izz, "k_f": v.k_f,
+        "k_m": v.k_m, "j_rotor": v.j_rotor, "j_tilt": v.j_tilt,
+        "arm_length": v.geometry.arm_length, "layout": v.layout,
+        "rotor_speed_max": v.rotor_speed_max, "tilt_max_deg": math.degrees(v.tilt_max),
+        "tilt_rate_max": v.tilt_rate_max, "rotor_tau": v.rotor_tau,
+        "servo_tau": v.servo_tau, "servo_wn": v.servo_wn, "servo_zeta": v.servo_zeta}}
+    if v.motor is not None:
+        d["motor"] = {f.name: getattr(v.motor, f.name) for f in fields(v.motor)}
+    return d
+
+
+def preset_names() -> list[str]:
+    """Names of the presets shipped in ``rotorlab/presets``."""
+    files = resources.files("rotorlab") / "presets"
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def preset_dict(name: str) -> tuple[dict[str, Any], str]:
+    """Parsed TOML of a shipped preset or a preset file path, and its source name."""
+    path = Path(name)
+    if name.endswith(".toml") and path.exists():
+        src = str(path)
+        text = path.read_text()
+    else:
+        res = resources.files("rotorlab") / "presets" / f"{name}.toml"
+        if not res.is_file():
+            raise ConfigError(name, "vehicle",
+                              f"no such preset (known: {', '.join(preset_names())})")
+        src, text = f"presets/{name}.toml", res.read_text()
+    try:
+        return tomllib.loads(text), src
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(src, "(syntax)", str(e)) from None
+
+
+def load_preset(name: str) -> VehicleParams:
+    """Load a shipped preset (``paper1``, ``paper2``) or a preset TOML file by path."""
+    data, src = preset_dict(name)
+    return vehicle_from_dict(data, src)
+
+
+def inertia_warnings(v: VehicleParams) -> list[str]:
+    """Physical-plausibility notes that are not errors (a printed paper value may break them)."""
+    out = []
+    i = sorted((v.ixx, v.iyy, v.izz))
+    if i[0] + i[1] < i[2]:
+        out.append(f"inertia breaks the triangle inequality ({i[0]:g} + {i[1]:g} < {i[2]:g}): "
+                   "no rigid body has it")
+    return out

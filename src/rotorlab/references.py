@@ -1,0 +1,82 @@
+"""Reference trajectories: position (world NED, m) and attitude (Euler ZYX, rad), with their
+first and second time derivatives (layout ``rotorlab.layout.REFERENCE_NAMES``).
+
+Every reference is a base pose ``(pos0, att0)`` plus a motion. Parameter vector ``Rp``:
+``[0:3]`` pos0, ``[3:6]`` att0, ``[6]`` t_start (s), then the kind's own values:
+
+* ``setpoint``: nothing more; the pose is held from t = 0.
+* ``helix``: ``[7]`` radius (m), ``[8]`` angular rate (rad/s), ``[9]`` climb rate (m/s, up).
+  For ``tau = t - t_start >= 0``: ``x = x0 + r sin(w tau)``, ``y = y0 + r (1 - cos(w tau))``,
+  ``z = z0 - c tau``.
+* ``circle`` (paper 2 eq. 26): ``[7]`` radius (m), ``[8]`` period (s). For ``tau >= 0``:
+  ``x = x0 + r sin(2 pi tau / T)``, ``y = y0 + r cos(2 pi tau / T) - r``.
+* ``attitude_square``: ``[7]`` amplitude (rad), ``[8]`` period (s), ``[9:12]`` 1/0 for
+  roll, pitch, yaw. For ``tau >= 0`` the enabled axes take turns, one period each: the
+  active axis is at ``att0 + A`` for the first half period and ``att0 - A`` for the second.
+  Derivatives of the steps are zero.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import layout as L
+from ._jit import jit
+
+REF_SETPOINT, REF_HELIX, REF_CIRCLE, REF_ATTITUDE_SQUARE = 0, 1, 2, 3
+REFERENCE_KINDS = {"setpoint": REF_SETPOINT, "helix": REF_HELIX, "circle": REF_CIRCLE,
+                   "attitude_square": REF_ATTITUDE_SQUARE}
+NRP = 12
+"""Length of a reference parameter vector."""
+
+
+@jit
+def reference(t: float, kind: int, Rp: np.ndarray, out: np.ndarray) -> None:
+    """Evaluate the reference at time ``t`` (s) into ``out`` (length ``NR``)."""
+    out[:] = 0.0
+    for k in range(3):
+        out[L.R_POS0 + k] = Rp[k]
+        out[L.R_ATT0 + k] = Rp[3 + k]
+    tau = t - Rp[6]
+    if tau < 0.0:
+        return
+    if kind == REF_HELIX:
+        r, w, c = Rp[7], Rp[8], Rp[9]
+        s, co = math.sin(w * tau), math.cos(w * tau)
+        out[L.R_POS0] += r * s
+        out[L.R_POS0 + 1] += r * (1.0 - co)
+        out[L.R_POS0 + 2] -= c * tau
+        out[L.R_VEL0] = r * w * co
+        out[L.R_VEL0 + 1] = r * w * s
+        out[L.R_VEL0 + 2] = -c
+        out[L.R_ACC0] = -r * w * w * s
+        out[L.R_ACC0 + 1] = r * w * w * co
+    elif kind == REF_CIRCLE:
+        r, w = Rp[7], 2.0 * math.pi / Rp[8]
+        s, co = math.sin(w * tau), math.cos(w * tau)
+        out[L.R_POS0] += r * s
+        out[L.R_POS0 + 1] += r * co - r
+        out[L.R_VEL0] = r * w * co
+        out[L.R_VEL0 + 1] = -r * w * s
+        out[L.R_ACC0] = -r * w * w * s
+        out[L.R_ACC0 + 1] = -r * w * w * co
+    elif kind == REF_ATTITUDE_SQUARE:
+        amp, period = Rp[7], Rp[8]
+        n_axes = 0
+        for k in range(3):
+            if Rp[9 + k] != 0.0:
+                n_axes += 1
+        if n_axes == 0:
+            return
+        cycle = int(math.floor(tau / period))
+        active = cycle % n_axes
+        phase = tau - cycle * period
+        value = amp if phase < 0.5 * period else -amp
+        j = 0
+        for k in range(3):
+            if Rp[9 + k] != 0.0:
+                if j == active:
+                    out[L.R_ATT0 + k] += value
+                j += 1

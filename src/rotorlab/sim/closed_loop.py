@@ -1,0 +1,193 @@
+"""The compiled closed loop: reference, controller at its own rate (command held between
+updates), plant integrated by RK4, failure checks, recording. One kernel serves one vehicle
+(``run_closed_loop``) and a batch (``run_batch``, which calls it for each vehicle in
+parallel), so a vehicle gives bit-for-bit the same trajectory alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .. import layout as L
+from .._jit import jit
+from ..control.allocation import FLAG_ROTOR_LIMIT
+from ..control.lqr import lqr_control
+from ..control.smc import smc_control
+from ..references import reference
+from .integrate import rk4_step
+
+CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = 0, 1, 2
+CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQR}
+NC = 96
+"""Length of every controller parameter vector."""
+
+STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
+
+# limits vector
+LIM_FLIP_COS, LIM_OVERSPEED_FAILS = 0, 1
+NLIM = 2
+
+# summary vector (sampled at every controller update)
+(S_POS_SQ, S_POS_MAX, S_ATT_SQ, S_ATT_MAX, S_ROTOR_MAX, S_TILT_MAX, S_SAMPLES,
+ S_FLAGS) = range(8)
+NSUM = 8
+
+
+@jit
+def control_step(kind: int, x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray,
+                 u: np.ndarray, aux: np.ndarray) -> None:
+    """Run controller ``kind`` once: write command ``u`` and diagnostics ``aux``."""
+    if kind == CTRL_SMC:
+        smc_control(x, r, P, C, u, aux)
+    elif kind == CTRL_LQR:
+        lqr_control(x, r, P, C, u, aux)
+    else:
+        u[:] = C[0:L.NU]
+        aux[:] = 0.0
+
+
+@jit
+def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
+    """Ideal actuators reach their command at once: write it into the state."""
+    if int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL:
+        for i in range(4):
+            x[L.ROTOR0 + i] = u[L.CMD_ROTOR0 + i]
+    if int(P[L.P_SERVO_MODEL]) == L.SERVO_IDEAL:
+        for i in range(4):
+            x[L.TILT0 + i] = u[L.CMD_TILT0 + i]
+            x[L.TILT_RATE0 + i] = 0.0
+
+
+@jit
+def _summarise(x: np.ndarray, r: np.ndarray, aux: np.ndarray, kind: int,
+               summary: np.ndarray) -> None:
+    e2 = 0.0
+    for k in range(3):
+        e2 += (x[L.PX + k] - r[L.R_POS0 + k]) ** 2
+    summary[S_POS_SQ] += e2
+    summary[S_POS_MAX] = max(summary[S_POS_MAX], math.sqrt(e2))
+    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+    # attitude error: angle of R_ref^T R (rad), independent of the Euler split
+    cr, sr = math.cos(0.5 * r[L.R_ATT0]), math.sin(0.5 * r[L.R_ATT0])
+    ct, st = math.cos(0.5 * r[L.R_ATT0 + 1]), math.sin(0.5 * r[L.R_ATT0 + 1])
+    cp, sp = math.cos(0.5 * r[L.R_ATT0 + 2]), math.sin(0.5 * r[L.R_ATT0 + 2])
+    rw = cp * ct * cr + sp * st * sr
+    rx = cp * ct * sr - sp * st * cr
+    ry = cp * st * cr + sp * ct * sr
+    rz = sp * ct * cr - cp * st * sr
+    dot = abs(rw * qw + rx * qx + ry * qy + rz * qz)
+    ang = 2.0 * math.acos(min(dot, 1.0))
+    summary[S_ATT_SQ] += ang * ang
+    summary[S_ATT_MAX] = max(summary[S_ATT_MAX], ang)
+    for i in range(4):
+        summary[S_ROTOR_MAX] = max(summary[S_ROTOR_MAX], x[L.ROTOR0 + i])
+        summary[S_TILT_MAX] = max(summary[S_TILT_MAX], abs(x[L.TILT0 + i]))
+    summary[S_SAMPLES] += 1.0
+    if kind == CTRL_LQR:
+        summary[S_FLAGS] = float(int(summary[S_FLAGS]) | int(aux[6]))
+    elif kind == CTRL_SMC:
+        summary[S_FLAGS] = float(int(summary[S_FLAGS]) | int(aux[7]))
+
+
+@jit
+def _flags(kind: int, aux: np.ndarray) -> int:
+    if kind == CTRL_LQR:
+        return int(aux[6])
+    if kind == CTRL_SMC:
+        return int(aux[7])
+    return 0
+
+
+@jit
+def _check(x: np.ndarray, P: np.ndarray, limits: np.ndarray) -> int:
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return STATUS_NONFINITE
+    for i in range(4):
+        if x[L.ROTOR0 + i] > P[L.P_NMAX] * (1.0 + 1e-6):
+            return STATUS_OVERSPEED
+    qx, qy = x[L.QX], x[L.QY]
+    r33 = 1.0 - 2.0 * (qx * qx + qy * qy)   # cosine of the tilt of body z from world z
+    if r33 < limits[LIM_FLIP_COS]:
+        return STATUS_FLIP
+    return STATUS_OK
+
+
+@jit
+def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                    ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+                    ctrl_every: int, rec_every: int, limits: np.ndarray,
+                    rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                    rec_aux: np.ndarray, summary: np.ndarray) -> tuple[int, int, int]:
+    """Simulate one vehicle from state ``x`` (changed in place to the final state).
+
+    Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*``
+    (``rec_every = 0``: record nothing); at a failure the failing state is recorded too.
+    Returns ``(status, steps_done, samples_recorded)``.
+    """
+    u = np.zeros(L.NU)
+    aux = np.zeros(L.NAUX)
+    r = np.zeros(L.NR)
+    work = np.empty((5, x.shape[0]))
+    summary[:] = 0.0
+    n_rec = 0
+    cap = rec_x.shape[0]
+    status = STATUS_OK
+    k = 0
+    while True:
+        t = k * dt
+        do_ctrl = (k % ctrl_every == 0) and k < n_steps
+        do_rec = rec_every > 0 and k % rec_every == 0 and n_rec < cap
+        if do_ctrl or do_rec:
+            reference(t, ref_kind, Rp, r)
+        if do_ctrl:
+            control_step(ctrl_kind, x, r, P, C, u, aux)
+            if limits[LIM_OVERSPEED_FAILS] != 0.0 and (_flags(ctrl_kind, aux)
+                                                       & FLAG_ROTOR_LIMIT):
+                status = STATUS_OVERSPEED
+            apply_command(x, u, P)
+            _summarise(x, r, aux, ctrl_kind, summary)
+        if do_rec or (status != STATUS_OK and n_rec < cap):
+            rec_x[n_rec] = x
+            rec_u[n_rec] = u
+            rec_r[n_rec] = r
+            rec_aux[n_rec] = aux
+            n_rec += 1
+        if status != STATUS_OK or k >= n_steps:
+            break
+        rk4_step(x, u, P, dt, work)
+        k += 1
+        status = _check(x, P, limits)
+        if status != STATUS_OK:
+            if n_rec < cap:
+                reference(k * dt, ref_kind, Rp, r)
+                rec_x[n_rec] = x
+                rec_u[n_rec] = u
+                rec_r[n_rec] = r
+                rec_aux[n_rec] = aux
+                n_rec += 1
+            break
+    return status, k, n_rec
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
+              Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
+              limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+              rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+              steps: np.ndarray, n_rec: np.ndarray) -> None:
+    """``run_closed_loop`` for every row of ``X`` (changed in place), in parallel threads.
+
+    Per-vehicle arrays have a leading batch axis; ``rec_*`` may have a zero-length sample
+    axis to keep only ``summary`` and the final states.
+    """
+    for b in numba.prange(X.shape[0]):
+        s, k, n = run_closed_loop(X[b], P[b], ctrl_kind, C[b], ref_kind, Rp[b], dt, n_steps,
+                                  ctrl_every, rec_every, limits, rec_x[b], rec_u[b],
+                                  rec_r[b], rec_aux[b], summary[b])
+        status[b] = s
+        steps[b] = k
+        n_rec[b] = n

@@ -1,0 +1,50 @@
+"""Fixed-step classical Runge-Kutta (RK4) for the plant, with the command held (zero-order
+hold) over the step. The quaternion is renormalised after each step (a projection onto the
+unit sphere that leaves the order of the method unchanged)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import layout as L
+from .._jit import jit
+from ..models.dynamics import derivative
+
+
+@jit
+def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.ndarray) -> None:
+    """Advance ``x`` in place by ``dt`` seconds. ``work`` is scratch of shape ``(5, NX)``."""
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
+    n = x.shape[0]
+    derivative(x, u, P, k1)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k1[i]
+    derivative(tmp, u, P, k2)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k2[i]
+    derivative(tmp, u, P, k3)
+    for i in range(n):
+        tmp[i] = x[i] + dt * k3[i]
+    derivative(tmp, u, P, k4)
+    for i in range(n):
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    nrm = math.sqrt(x[L.QW] ** 2 + x[L.QX] ** 2 + x[L.QY] ** 2 + x[L.QZ] ** 2)
+    if nrm > 0.0:
+        for i in range(L.QW, L.QZ + 1):
+            x[i] /= nrm
+
+
+def integrate_open_loop(x0: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
+                        n_steps: int) -> np.ndarray:
+    """States ``(n_steps + 1, NX)`` under a constant command (for tests and analysis)."""
+    x = np.array(x0, dtype=np.float64)
+    out = np.empty((n_steps + 1, x.shape[0]))
+    out[0] = x
+    work = np.empty((5, x.shape[0]))
+    u = np.asarray(u, dtype=np.float64)
+    for k in range(n_steps):
+        rk4_step(x, u, P, dt, work)
+        out[k + 1] = x
+    return out

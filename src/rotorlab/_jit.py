@@ -1,9 +1,40 @@
 """The project's one compiler setting: every kernel is compiled by numba with an on-disk
-cache, so the compile cost is paid once per machine, not once per process."""
+cache, so the compile cost is paid once per machine and version, not once per process.
+
+numba invalidates a cached kernel only when the kernel's own file changes, not when a
+function it calls from another file does. So the cache lives in a folder named after a hash
+of all of rotorlab's sources (``$XDG_CACHE_HOME/rotorlab/numba-<hash>``, default
+``~/.cache``): any change to any source gives a fresh cache, and a stale kernel is never
+loaded. A ``NUMBA_CACHE_DIR`` set by the user is respected.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
 import numba
+
+
+def _source_hash() -> str:
+    h = hashlib.sha256()
+    root = Path(__file__).parent
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> str:
+    """Where this version's compiled kernels are cached."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return os.environ["NUMBA_CACHE_DIR"]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "rotorlab", f"numba-{_source_hash()}")
+
+
+numba.config.CACHE_DIR = cache_dir()
 
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 """Decorator for scalar kernels (no parallelism, no fast-math: results are bit-for-bit

@@ -12,7 +12,8 @@ Every reference is a base pose ``(pos0, att0)`` plus a motion. Parameter vector 
   ``x = x0 + r sin(2 pi tau / T)``, ``y = y0 + r cos(2 pi tau / T) - r``.
 * ``attitude_square``: ``[7]`` amplitude (rad), ``[8]`` period (s), ``[9:12]`` 1/0 for
   roll, pitch, yaw. For ``tau >= 0`` the enabled axes take turns, one period each: the
-  active axis is at ``att0 + A`` for the first half period and ``att0 - A`` for the second.
+  active axis is at ``att0 + A`` for the first half period and ``att0 - A`` for the second;
+  after the last axis's period the attitude returns to ``att0`` and stays there.
   Derivatives of the steps are zero.
 """
 
@@ -71,7 +72,9 @@ def reference(t: float, kind: int, Rp: np.ndarray, out: np.ndarray) -> None:
         if n_axes == 0:
             return
         cycle = int(math.floor(tau / period))
-        active = cycle % n_axes
+        if cycle >= n_axes:
+            return
+        active = cycle
         phase = tau - cycle * period
         value = amp if phase < 0.5 * period else -amp
         j = 0

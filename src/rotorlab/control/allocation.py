@@ -22,11 +22,13 @@ from ..geometry import conventional_mixer, wrench_matrix
 FLAG_NO_THRUST = 1
 """The wrench asks for zero or negative thrust along the body's up axis (``Fz >= 0``)."""
 FLAG_ROTOR_LIMIT = 2
-"""A rotor speed was clipped to ``[0, rotor_speed_max]``."""
+"""A rotor speed was clipped to ``rotor_speed_max``."""
 FLAG_TILT_LIMIT = 4
 """A tilt angle was clipped to ``[-tilt_max, tilt_max]``."""
+FLAG_ROTOR_FLOOR = 8
+"""A conventional rotor was asked for negative thrust (``n^2 < 0``) and stopped instead."""
 FLAG_NAMES = {FLAG_NO_THRUST: "no_thrust", FLAG_ROTOR_LIMIT: "rotor_limit",
-              FLAG_TILT_LIMIT: "tilt_limit"}
+              FLAG_TILT_LIMIT: "tilt_limit", FLAG_ROTOR_FLOOR: "rotor_floor"}
 
 
 def allocation_pinv(P: np.ndarray) -> np.ndarray:
@@ -83,7 +85,7 @@ def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.n
         n2 = M_inv[i, 0] * thrust + M_inv[i, 1] * mx + M_inv[i, 2] * my + M_inv[i, 3] * mz
         if n2 < 0.0:
             n2 = 0.0
-            flags |= FLAG_ROTOR_LIMIT
+            flags |= FLAG_ROTOR_FLOOR
         n = math.sqrt(n2)
         if n > nmax:
             n = nmax

@@ -126,21 +126,35 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
 
     Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*``
     (``rec_every = 0``: record nothing); at a failure the failing state is recorded too.
-    Returns ``(status, steps_done, samples_recorded)``.
+    ``summary`` is zeroed first. Returns ``(status, steps_done, samples_recorded)``.
     """
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
+    summary[:] = 0.0
+    return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, ctrl_every,
+                       rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux)
+
+
+@jit
+def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                ref_kind: int, Rp: np.ndarray, dt: float, k0: int, n_steps: int,
+                ctrl_every: int, rec_every: int, limits: np.ndarray,
+                rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                rec_aux: np.ndarray, n_rec: int, summary: np.ndarray, u: np.ndarray,
+                aux: np.ndarray) -> tuple[int, int, int]:
+    """Steps ``k0 .. n_steps`` of ``run_closed_loop``, resumable: ``u``/``aux`` hold the
+    command between calls, ``n_rec`` counts samples already in ``rec_*`` (the sample at
+    ``k0 > 0`` was taken by the previous segment)."""
     r = np.zeros(L.NR)
     work = np.empty((5, x.shape[0]))
-    summary[:] = 0.0
-    n_rec = 0
     cap = rec_x.shape[0]
     status = STATUS_OK
-    k = 0
+    k = k0
     while True:
         t = k * dt
         do_ctrl = (k % ctrl_every == 0) and k < n_steps
-        do_rec = rec_every > 0 and k % rec_every == 0 and n_rec < cap
+        do_rec = (rec_every > 0 and k % rec_every == 0 and n_rec < cap
+                  and (k > k0 or k0 == 0))
         if do_ctrl or do_rec:
             reference(t, ref_kind, Rp, r)
         if do_ctrl:

@@ -1,0 +1,32 @@
+# rotorlab: `make demo` and `make test` work on a machine with only python3 and make.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+
+.PHONY: demo test results bench clean
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-test: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+demo: $(VENV)/.installed
+	$(VENV)/bin/rotorlab run tilt-stabilize --out out/tilt-stabilize
+	$(VENV)/bin/rotorlab run smc-attitude --out out/smc-attitude
+
+test: $(VENV)/.installed-test
+	$(PY) -m pytest
+
+results: $(VENV)/.installed
+	$(PY) -m rotorlab.analysis.results --markdown
+
+bench: $(VENV)/.installed
+	$(VENV)/bin/rotorlab bench
+
+clean:
+	rm -rf out .pytest_cache

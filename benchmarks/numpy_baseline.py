@@ -1,0 +1,751 @@
+"""Plain-numpy baseline of rotorlab's closed loops, for benchmarks.
+
+Written the way a competent numpy user would write it: every function works on a batch of
+vehicles at once (arrays of shape ``(B, ...)``, broadcasting and ``einsum``, no Python loop
+over vehicles); the only Python loop is the one over time steps. Nothing here calls
+rotorlab's compiled kernels. rotorlab is imported only by the two ``*_setup`` helpers, to get
+the gain matrices and allocation inverses (LQR gains, ``allocation_pinv``, ``mixer_inverse``),
+and by the ``__main__`` benchmark to load the presets.
+
+Same conventions and layouts as rotorlab (world NED, body FRD, SI units; state, command,
+parameter and reference layouts of ``rotorlab.layout``, repeated below so that this file
+stands alone; ``tests/test_numpy_baseline.py`` checks that they agree). Same equations as
+``rotorlab.models.dynamics`` (full Newton-Euler variant with quaternion kinematics and the
+simplified small-angle variant; ideal, first-order and DC-motor rotors; ideal, first-order
+and second-order servos; rigid-body coupling, gyroscopic torque and servo reaction switchable
+by the packed model options), classical RK4 with quaternion renormalisation, the LQR +
+pseudo-inverse allocation controller of ``control.lqr`` and the backstepping SMC of
+``control.smc`` (attitude and position mode).
+
+Rotor ``i`` sits at ``O_i = Rz(a_i) [l, 0, 0]``; its frame is ``B_R_Ri = Rz(a_i) Rx(alpha_i)``;
+thrust ``B_R_Ri [0, 0, -k_f n_i^2]``, drag torque ``B_R_Ri [0, 0, s_i k_m n_i^2]``; servo
+reaction ``-J_alpha d2alpha_i/dt2 B_R_Ri e_x``; gyroscopic torque
+``J_p s_i n_i (omega + dalpha_i/dt B_R_Ri e_x) x B_R_Ri e_z``.
+
+Run ``python benchmarks/numpy_baseline.py`` for the speed figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+# --------------------------------------------------------------------------- layout
+NX, NU, NR, NAUX = 25, 8, 18, 8
+POS, VEL, QUAT, OMEGA = slice(0, 3), slice(3, 6), slice(6, 10), slice(10, 13)
+ROTOR, TILT, TILT_RATE = slice(13, 17), slice(17, 21), slice(21, 25)
+CMD_ROTOR, CMD_TILT = slice(0, 4), slice(4, 8)
+R_POS, R_VEL, R_ACC = slice(0, 3), slice(3, 6), slice(6, 9)
+R_ATT, R_ATT_RATE, R_ATT_ACC = slice(9, 12), slice(12, 15), slice(15, 18)
+
+NP = 37
+(P_MASS, P_G, P_IXX, P_IYY, P_IZZ, P_KF, P_KM, P_ARM, P_JR, P_JA) = range(10)
+P_ARM_ANGLE, P_SPIN = slice(10, 14), slice(14, 18)
+(P_NMAX, P_TILT_MAX, P_TILT_RATE_MAX, P_MB, P_MBETA0, P_MBETA1, P_MBETA2, P_VMAX, P_MKW,
+ P_ROTOR_TAU, P_SERVO_TAU, P_SERVO_WN, P_SERVO_ZETA, P_SMALL_ANGLE, P_RIGID_COUPLING,
+ P_GYRO, P_SERVO_REACTION, P_ROTOR_MODEL, P_SERVO_MODEL) = range(18, 37)
+P_OPTIONS = slice(P_SMALL_ANGLE, NP)
+
+ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2
+SERVO_IDEAL, SERVO_FIRST_ORDER, SERVO_SECOND_ORDER = 0, 1, 2
+
+FLAG_NO_THRUST, FLAG_ROTOR_LIMIT, FLAG_TILT_LIMIT = 1, 2, 4
+STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
+SUMMARY_NAMES = ("pos_sq", "pos_max", "att_sq", "att_max", "rotor_max", "tilt_max",
+                 "samples", "flags")
+(S_POS_SQ, S_POS_MAX, S_ATT_SQ, S_ATT_MAX, S_ROTOR_MAX, S_TILT_MAX, S_SAMPLES,
+ S_FLAGS) = range(8)
+NSUM = 8
+
+
+# --------------------------------------------------------------------------- small helpers
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (broadcasting); cheaper than ``np.cross`` for small B."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+
+
+def quat_to_rotation(q: np.ndarray) -> np.ndarray:
+    """``(B, 3, 3)`` body-to-world rotations of quaternions ``q`` ``(B, 4)`` ``[w, x, y, z]``
+    (normalised first)."""
+    q = q / np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    R = np.empty(q.shape[:-1] + (3, 3))
+    R[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[:, 0, 1] = 2.0 * (x * y - w * z)
+    R[:, 0, 2] = 2.0 * (x * z + w * y)
+    R[:, 1, 0] = 2.0 * (x * y + w * z)
+    R[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[:, 1, 2] = 2.0 * (y * z - w * x)
+    R[:, 2, 0] = 2.0 * (x * z - w * y)
+    R[:, 2, 1] = 2.0 * (y * z + w * x)
+    R[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return R
+
+
+def quat_to_euler(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """ZYX Euler angles ``(phi, theta, psi)`` (each ``(B,)``) of quaternions ``(B, 4)``."""
+    q = q / np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    s = np.clip(2.0 * (w * y - x * z), -1.0, 1.0)
+    phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    theta = np.arcsin(s)
+    psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return phi, theta, psi
+
+
+def euler_to_quat(att: np.ndarray) -> np.ndarray:
+    """Quaternions ``(..., 4)`` of ZYX Euler angles ``(..., 3)`` ``[phi, theta, psi]``."""
+    h = 0.5 * np.asarray(att, dtype=np.float64)
+    cf, sf = np.cos(h[..., 0]), np.sin(h[..., 0])
+    ct, st = np.cos(h[..., 1]), np.sin(h[..., 1])
+    cp, sp = np.cos(h[..., 2]), np.sin(h[..., 2])
+    return np.stack((cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
+                     cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf), axis=-1)
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+# --------------------------------------------------------------------------- plant
+
+
+class Plant:
+    """A packed parameter array ``P`` ``(NP,)`` or ``(Bp, NP)`` unpacked once into
+    broadcastable arrays (leading axis ``Bp`` = 1 or B) and the rotor geometry.
+
+    The model options (last six slots) must be the same in every row.
+    """
+
+    def __init__(self, P: np.ndarray):
+        P = np.atleast_2d(np.asarray(P, dtype=np.float64))
+        if P.shape[-1] != NP:
+            raise ValueError(f"P must have {NP} columns, got shape {P.shape}")
+        opts = P[:, P_OPTIONS]
+        if not np.all(opts == opts[0]):
+            raise ValueError("model options differ between rows of P")
+        self.P = P
+        self.batched = P.shape[0] > 1
+        c = P.T  # each c[k] has shape (Bp,)
+        self.m, self.g = c[P_MASS], c[P_G]
+        self.inertia = P[:, P_IXX:P_IZZ + 1]                   # (Bp, 3)
+        self.kf, self.km, self.arm = c[P_KF], c[P_KM], c[P_ARM]
+        self.jr, self.ja = c[P_JR], c[P_JA]
+        self.spin = P[:, P_SPIN]                               # (Bp, 4)
+        self.nmax, self.tilt_max, self.rate_max = c[P_NMAX], c[P_TILT_MAX], c[P_TILT_RATE_MAX]
+        self.mb, self.mb0, self.mb1, self.mb2 = c[P_MB], c[P_MBETA0], c[P_MBETA1], c[P_MBETA2]
+        self.vmax, self.kw = c[P_VMAX], c[P_MKW]
+        self.rotor_tau, self.servo_tau = c[P_ROTOR_TAU], c[P_SERVO_TAU]
+        self.wn, self.zeta = c[P_SERVO_WN], c[P_SERVO_ZETA]
+        o = opts[0]
+        self.small_angle = o[0] != 0.0
+        self.rigid_coupling = o[1] != 0.0
+        self.gyroscopic = o[2] != 0.0
+        self.servo_reaction = o[3] != 0.0
+        self.rotor_model = int(o[4])
+        self.servo_model = int(o[5])
+        # arm frames Rz(a_i), (Bp, 4, 3, 3)
+        a = P[:, P_ARM_ANGLE]
+        ca, sa = np.cos(a), np.sin(a)
+        Rz = np.zeros(a.shape + (3, 3))
+        Rz[..., 0, 0], Rz[..., 0, 1] = ca, -sa
+        Rz[..., 1, 0], Rz[..., 1, 1] = sa, ca
+        Rz[..., 2, 2] = 1.0
+        self.Rz = Rz
+        self.ex = Rz[..., :, 0]            # rotor-frame x axis (the arm; Rx leaves it)
+        self.ey_arm = Rz[..., :, 1]
+        self.ez_arm = Rz[..., :, 2]
+        self.hub = self.arm[:, None, None] * self.ex           # O_i, (Bp, 4, 3)
+        self.spin_km = (self.spin * self.km[:, None])[..., None]  # (Bp, 4, 1)
+        self.spin_jr = self.spin * self.jr[:, None]            # (Bp, 4)
+
+    def take(self, keep: np.ndarray) -> "Plant":
+        """The plant of the rows ``keep`` (itself when the parameters are shared)."""
+        return Plant(self.P[keep]) if self.batched else self
+
+
+def _as_plant(P: Any) -> Plant:
+    return P if isinstance(P, Plant) else Plant(P)
+
+
+def _actuators(X: np.ndarray, U: np.ndarray, pl: Plant, dX: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Rotor and servo slots of ``dX``; returns the servos' tilt rates and accelerations."""
+    n, n_c = X[:, ROTOR], U[:, CMD_ROTOR]
+    if pl.rotor_model == ROTOR_FIRST_ORDER:
+        dX[:, ROTOR] = (n_c - n) / pl.rotor_tau[:, None]
+    elif pl.rotor_model == ROTOR_DC_MOTOR:
+        b, b0, b1, b2 = (v[:, None] for v in (pl.mb, pl.mb0, pl.mb1, pl.mb2))
+        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + pl.kw[:, None] * (n_c - n)
+        v = np.minimum(np.maximum(v, 0.0), pl.vmax[:, None])
+        dn = b * v - b0 - b1 * n - b2 * n * n
+        dX[:, ROTOR] = np.where((n <= 0.0) & (dn < 0.0), 0.0, dn)
+    else:
+        dX[:, ROTOR] = 0.0
+
+    al, al_dot, al_c = X[:, TILT], X[:, TILT_RATE], U[:, CMD_TILT]
+    rmax = pl.rate_max[:, None]
+    if pl.servo_model == SERVO_FIRST_ORDER:
+        tau = pl.servo_tau[:, None]
+        rate = (al_c - al) / tau
+        limited = (rate > rmax) | (rate < -rmax)
+        acc = np.where(limited, 0.0, -rate / tau)
+        rate = np.minimum(np.maximum(rate, -rmax), rmax)
+        dX[:, TILT] = rate
+        dX[:, TILT_RATE] = 0.0
+    elif pl.servo_model == SERVO_SECOND_ORDER:
+        wn, zeta = pl.wn[:, None], pl.zeta[:, None]
+        acc = wn * wn * (al_c - al) - 2.0 * zeta * wn * al_dot
+        stop = ((al_dot >= rmax) & (acc > 0.0)) | ((al_dot <= -rmax) & (acc < 0.0))
+        acc = np.where(stop, 0.0, acc)
+        rate = al_dot
+        dX[:, TILT] = rate
+        dX[:, TILT_RATE] = acc
+    else:
+        rate = acc = np.zeros_like(al)
+        dX[:, TILT] = 0.0
+        dX[:, TILT_RATE] = 0.0
+    return rate, acc
+
+
+def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray, tilt_acc: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Total rotor force and moment on the body (FRD), each ``(B, 3)``."""
+    n, al = X[:, ROTOR], X[:, TILT]
+    sal, cal = np.sin(al)[..., None], np.cos(al)[..., None]
+    # rotor-frame z axis in the body: Rz(a) Rx(alpha) e_z = Rz(a) [0, -sin alpha, cos alpha]
+    ez = cal * pl.ez_arm - sal * pl.ey_arm                     # (B, 4, 3)
+    n2 = (n * n)[..., None]
+    thrust = (-pl.kf[:, None, None] * n2) * ez                 # B_R_Ri [0, 0, -k_f n^2]
+    moment = _cross(pl.hub, thrust) + (pl.spin_km * n2) * ez   # O_i x T_i + B_R_Ri Q_i
+    if pl.servo_reaction:
+        moment -= (pl.ja[:, None] * tilt_acc)[..., None] * pl.ex
+    if pl.gyroscopic:
+        w_rotor = X[:, None, OMEGA] + tilt_rate[..., None] * pl.ex
+        moment += (pl.spin_jr * n)[..., None] * _cross(w_rotor, ez)
+    return thrust.sum(axis=1), moment.sum(axis=1)
+
+
+def _body_rates_from_euler_rates(phi, theta, de):
+    cf, sf = np.cos(phi), np.sin(phi)
+    ct, st = np.cos(theta), np.sin(theta)
+    return np.stack((de[:, 0] - st * de[:, 2],
+                     cf * de[:, 1] + sf * ct * de[:, 2],
+                     -sf * de[:, 1] + cf * ct * de[:, 2]), axis=-1)
+
+
+def _derivative(X: np.ndarray, U: np.ndarray, pl: Plant) -> np.ndarray:
+    dX = np.empty_like(X)
+    tilt_rate, tilt_acc = _actuators(X, U, pl, dX)
+    q, w = X[:, QUAT], X[:, OMEGA]
+    if pl.small_angle:
+        phi, theta, _ = quat_to_euler(q)
+        b = _body_rates_from_euler_rates(phi, theta, w)
+    else:
+        b = w
+    F, M = body_wrench(X, pl, tilt_rate, tilt_acc)
+    R = quat_to_rotation(q)
+    dX[:, POS] = X[:, VEL]
+    dX[:, VEL] = np.einsum("bij,bj->bi", R, F) / pl.m[:, None]
+    dX[:, 5] += pl.g
+    if pl.rigid_coupling:
+        M = M - _cross(w, pl.inertia * w)
+    dX[:, OMEGA] = M / pl.inertia
+    # dq/dt = 1/2 q (x) [0, b]
+    qw, qx, qy, qz = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    bp, bq, br = b[:, 0], b[:, 1], b[:, 2]
+    dX[:, 6] = -0.5 * (qx * bp + qy * bq + qz * br)
+    dX[:, 7] = 0.5 * (qw * bp + qy * br - qz * bq)
+    dX[:, 8] = 0.5 * (qw * bq + qz * bp - qx * br)
+    dX[:, 9] = 0.5 * (qw * br + qx * bq - qy * bp)
+    return dX
+
+
+def derivative(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant) -> np.ndarray:
+    """``dX/dt`` of a batch: ``X`` ``(B, NX)``, ``U`` ``(B, NU)`` or ``(NU,)``, ``P`` ``(NP,)``,
+    ``(B, NP)`` or a :class:`Plant`. Rows of ``P`` may use different model options."""
+    X = np.asarray(X, dtype=np.float64)
+    single = X.ndim == 1
+    X = np.atleast_2d(X)
+    U = np.broadcast_to(np.asarray(U, dtype=np.float64), (X.shape[0], NU))
+    if isinstance(P, Plant):
+        dX = _derivative(X, U, P)
+    else:
+        P = np.atleast_2d(np.asarray(P, dtype=np.float64))
+        opts = P[:, P_OPTIONS]
+        if P.shape[0] == 1 or np.all(opts == opts[0]):
+            dX = _derivative(X, U, Plant(P))
+        else:
+            dX = np.empty_like(X)
+            _, group = np.unique(opts, axis=0, return_inverse=True)
+            for g in np.unique(group):
+                rows = np.flatnonzero(group.ravel() == g)
+                dX[rows] = _derivative(X[rows], U[rows], Plant(P[rows]))
+    return dX[0] if single else dX
+
+
+def rk4_step(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant, dt: float) -> np.ndarray:
+    """One classical RK4 step of ``dt`` s under the held command; quaternion renormalised.
+    Returns the new ``(B, NX)`` states (``X`` is not changed)."""
+    pl = _as_plant(P)
+    X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+    U = np.broadcast_to(np.asarray(U, dtype=np.float64), (X.shape[0], NU))
+    h = 0.5 * dt
+    k1 = _derivative(X, U, pl)
+    k2 = _derivative(X + h * k1, U, pl)
+    k3 = _derivative(X + h * k2, U, pl)
+    k4 = _derivative(X + dt * k3, U, pl)
+    Xn = X + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    q = Xn[:, QUAT]
+    nrm = np.sqrt(np.einsum("bi,bi->b", q, q))
+    Xn[:, QUAT] = q / np.where(nrm > 0.0, nrm, 1.0)[:, None]
+    return Xn
+
+
+def apply_command(X: np.ndarray, U: np.ndarray, pl: Plant) -> None:
+    """Ideal actuators reach their command at once (in place)."""
+    if pl.rotor_model == ROTOR_IDEAL:
+        X[:, ROTOR] = U[:, CMD_ROTOR]
+    if pl.servo_model == SERVO_IDEAL:
+        X[:, TILT] = U[:, CMD_TILT]
+        X[:, TILT_RATE] = 0.0
+
+
+def attitude_state(X: np.ndarray, pl: Plant) -> tuple[np.ndarray, np.ndarray]:
+    """Euler angles ``(B, 3)`` and Euler rates ``(B, 3)`` as the controllers see them."""
+    phi, theta, psi = quat_to_euler(X[:, QUAT])
+    att = np.stack((phi, theta, psi), axis=-1)
+    w = X[:, OMEGA]
+    if pl.small_angle:
+        return att, w
+    sf, cf = np.sin(phi), np.cos(phi)
+    ct = np.cos(theta)
+    ct = np.where(np.abs(ct) < 1e-9, np.where(ct >= 0.0, 1e-9, -1e-9), ct)
+    tt = np.sin(theta) / ct
+    p, q, r = w[:, 0], w[:, 1], w[:, 2]
+    rates = np.stack((p + sf * tt * q + cf * tt * r, cf * q - sf * r, (sf * q + cf * r) / ct),
+                     axis=-1)
+    return att, rates
+
+
+# --------------------------------------------------------------------------- LQR
+
+
+def _matvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A v`` per row: ``A`` shared ``(n, m)`` or per vehicle ``(B, n, m)``, ``v`` ``(B, m)``."""
+    return v @ A.T if A.ndim == 2 else np.einsum("bij,bj->bi", A, v)
+
+
+def lqr_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, Kp: np.ndarray,
+                Kt: np.ndarray, A_pinv: np.ndarray, feedforward: bool = False
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """LQR + pseudo-inverse allocation (``rotorlab.control.lqr.lqr_control``) for a batch.
+
+    ``X`` ``(B, NX)``; reference ``R`` ``(NR,)`` or ``(B, NR)``; gains ``Kp``, ``Kt``
+    ``(3, 6)`` or ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``. Returns the command
+    ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[Fx, Fy, Fz, Mx, My, Mz, flags, 0]``.
+    """
+    U, w, flags = _lqr(np.atleast_2d(X), np.atleast_2d(R), _as_plant(P), Kp, Kt, A_pinv,
+                       feedforward)
+    aux = np.zeros((U.shape[0], NAUX))
+    aux[:, :6] = w
+    aux[:, 6] = flags
+    return U, aux
+
+
+def _lqr(X, R, pl, Kp, Kt, A_pinv, feedforward):
+    att, rates = attitude_state(X, pl)
+    B = X.shape[0]
+    ep = np.empty((B, 6))
+    ep[:, 0::2] = X[:, POS] - R[:, R_POS]
+    ep[:, 1::2] = X[:, VEL] - R[:, R_VEL]
+    et = np.empty((B, 6))
+    e_att = att - R[:, R_ATT]
+    e_att[:, 2] = _wrap(e_att[:, 2])
+    et[:, 0::2] = e_att
+    et[:, 1::2] = rates - R[:, R_ATT_RATE]
+    uf = -_matvec(Kp, ep)
+    um = -_matvec(Kt, et)
+    if feedforward:
+        uf += pl.m[:, None] * R[:, R_ACC]
+        um += pl.inertia * R[:, R_ATT_ACC]
+    uf[:, 2] -= pl.m * pl.g
+    Rot = quat_to_rotation(X[:, QUAT])
+    w = np.concatenate((np.einsum("bji,bj->bi", Rot, uf), um), axis=1)   # [R^T U_F; U_M]
+    U, flags = allocate_tilt(w, A_pinv, pl)
+    return U, w, flags
+
+
+def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, pl: Plant
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """``N = A^+ w``; ``n_i = (N_l^2 + N_v^2)^(1/4)``, ``alpha_i = atan2(N_l, N_v)``, clipped.
+    Returns the command ``(B, NU)`` and the flags ``(B,)`` (int)."""
+    N = _matvec(A_pinv, w)
+    nl, nv = N[:, 0::2], N[:, 1::2]
+    n = np.sqrt(np.sqrt(nl * nl + nv * nv))
+    a = np.arctan2(nl, nv)
+    nmax, amax = pl.nmax[:, None], pl.tilt_max[:, None]
+    flags = (np.where(w[:, 2] >= 0.0, FLAG_NO_THRUST, 0)
+             | np.where((n > nmax).any(axis=1), FLAG_ROTOR_LIMIT, 0)
+             | np.where(((a > amax) | (a < -amax)).any(axis=1), FLAG_TILT_LIMIT, 0))
+    U = np.empty((w.shape[0], NU))
+    U[:, CMD_ROTOR] = np.minimum(n, nmax)
+    U[:, CMD_TILT] = np.minimum(np.maximum(a, -amax), amax)
+    return U, flags
+
+
+# --------------------------------------------------------------------------- SMC
+
+
+@dataclass(frozen=True)
+class SMCParams:
+    """Backstepping SMC settings as arrays. Gains ``(k, q, alpha)`` per loop group, shape
+    ``(3,)`` (shared) or ``(B, 3)`` (per vehicle); ``M_inv`` ``(4, 4)`` or ``(B, 4, 4)``."""
+
+    M_inv: np.ndarray
+    mode: str = "attitude"
+    att_gains: Any = (5.0, 1.0, 3.0)
+    alt_gains: Any = (5.0, 1.0, 3.0)
+    xy_gains: Any = (1.0, 0.1, 0.5)
+    boundary_layer: float = 0.0
+    max_tilt: float = math.radians(30.0)
+
+
+def _gain(g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    g = np.asarray(g, dtype=np.float64)
+    return (g[0], g[1], g[2]) if g.ndim == 1 else (g[:, 0], g[:, 1], g[:, 2])
+
+
+def _sliding_axis(x, dx, xd, dxd, ddxd, gains, eps, wrap):
+    """One axis of the backstepping SMC, batched: ``(a, S, V)``."""
+    k, q, alpha = _gain(gains)
+    z1 = xd - x
+    if wrap:
+        z1 = _wrap(z1)
+    s = dx - dxd - alpha * z1
+    sat = np.clip(s / eps, -1.0, 1.0) if eps > 0.0 else np.sign(s)
+    a = -q * sat - k * s + ddxd + alpha * (dxd - dx)
+    return a, s, 0.5 * z1 * z1 + 0.5 * s * s
+
+
+def smc_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, C: SMCParams
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Backstepping SMC (``rotorlab.control.smc.smc_control``) for a batch: the command
+    ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[S_phi, S_theta, S_psi, S_x, S_y, S_z, V,
+    flags]``."""
+    U, flags, S, V = _smc(np.atleast_2d(X), np.atleast_2d(R), _as_plant(P), C)
+    aux = np.empty((U.shape[0], NAUX))
+    aux[:, :6] = S
+    aux[:, 6] = V
+    aux[:, 7] = flags
+    return U, aux
+
+
+def _smc(X, R, pl, C):
+    B = X.shape[0]
+    m, g = pl.m, pl.g
+    ixx, iyy, izz = pl.inertia[:, 0], pl.inertia[:, 1], pl.inertia[:, 2]
+    eps = float(C.boundary_layer)
+    att, rates = attitude_state(X, pl)
+    zero = np.zeros(B)
+    R = np.broadcast_to(R, (B, NR))
+    az, sz, vz = _sliding_axis(X[:, 2], X[:, 5], R[:, 2], R[:, 5], R[:, 8], C.alt_gains, eps,
+                               False)
+    cc = np.maximum(np.cos(att[:, 0]) * np.cos(att[:, 1]), 0.1)
+    thrust = m * (g - az) / cc
+    phi_d, theta_d, psi_d = R[:, 9], R[:, 10], R[:, 11]
+    dphi_d, dtheta_d = R[:, 12], R[:, 13]
+    ddphi_d, ddtheta_d = R[:, 15], R[:, 16]
+    v_total = vz
+    sx = sy = zero
+    if C.mode == "position":
+        ax, sx, vx = _sliding_axis(X[:, 0], X[:, 3], R[:, 0], R[:, 3], R[:, 6], C.xy_gains,
+                                   eps, False)
+        ay, sy, vy = _sliding_axis(X[:, 1], X[:, 4], R[:, 1], R[:, 4], R[:, 7], C.xy_gains,
+                                   eps, False)
+        v_total = v_total + vx + vy
+        t_pos = np.where(thrust > 1e-6, thrust, 1e-6)
+        ux, uy = -m * ax / t_pos, -m * ay / t_pos
+        sp, cp = np.sin(psi_d), np.cos(psi_d)
+        phi_d = np.arcsin(np.clip(ux * sp - uy * cp, -1.0, 1.0))
+        theta_d = np.arcsin(np.clip((ux * cp + uy * sp) / np.cos(phi_d), -1.0, 1.0))
+        lim = C.max_tilt
+        phi_d = np.clip(phi_d, -lim, lim)
+        theta_d = np.clip(theta_d, -lim, lim)
+        dphi_d = dtheta_d = ddphi_d = ddtheta_d = zero
+    elif C.mode != "attitude":
+        raise ValueError(f"unknown SMC mode {C.mode!r}")
+    aphi, sphi, vphi = _sliding_axis(att[:, 0], rates[:, 0], phi_d, dphi_d, ddphi_d,
+                                     C.att_gains, eps, False)
+    ath, sth, vth = _sliding_axis(att[:, 1], rates[:, 1], theta_d, dtheta_d, ddtheta_d,
+                                  C.att_gains, eps, False)
+    aps, sps, vps = _sliding_axis(att[:, 2], rates[:, 2], psi_d, R[:, 14], R[:, 17],
+                                  C.att_gains, eps, True)
+    v_total = v_total + vphi + vth + vps
+    dphi, dtheta, dpsi = rates[:, 0], rates[:, 1], rates[:, 2]
+    wrench = np.stack((thrust,
+                       ixx * aphi - dtheta * dpsi * (iyy - izz),
+                       iyy * ath - dphi * dpsi * (izz - ixx),
+                       izz * aps - dphi * dtheta * (ixx - iyy)), axis=-1)
+    U, flags = mix_conventional(wrench, C.M_inv, pl)
+    S = np.stack((sphi, sth, sps, np.broadcast_to(sx, (B,)), np.broadcast_to(sy, (B,)), sz),
+                 axis=-1)
+    return U, flags, S, v_total
+
+
+def mix_conventional(wrench: np.ndarray, M_inv: np.ndarray, pl: Plant
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Rotor speeds from ``[T, Mx, My, Mz]`` ``(B, 4)`` by the inverse mixer; tilts zero."""
+    n2 = _matvec(np.asarray(M_inv), wrench)
+    nmax = pl.nmax[:, None]
+    n = np.sqrt(np.maximum(n2, 0.0))
+    flags = (np.where(wrench[:, 0] <= 0.0, FLAG_NO_THRUST, 0)
+             | np.where(((n2 < 0.0) | (n > nmax)).any(axis=1), FLAG_ROTOR_LIMIT, 0))
+    U = np.zeros((wrench.shape[0], NU))
+    U[:, CMD_ROTOR] = np.minimum(n, nmax)
+    return U, flags
+
+
+# --------------------------------------------------------------------------- closed loop
+
+
+@dataclass
+class SimResult:
+    """What a batch run keeps: final states ``(B, NX)``, the running summary ``(B, NSUM)``
+    (``SUMMARY_NAMES``, sampled at every controller update), status ``(B,)`` (``STATUS_*``)
+    and steps done ``(B,)``."""
+
+    x: np.ndarray
+    summary: np.ndarray
+    status: np.ndarray
+    steps: np.ndarray
+
+
+def setpoint_reference(pos_ref: np.ndarray, att_ref: np.ndarray) -> np.ndarray:
+    """Packed setpoint reference ``(NR,)`` or ``(B, NR)``: pose held, derivatives zero."""
+    pos_ref = np.asarray(pos_ref, dtype=np.float64)
+    att_ref = np.asarray(att_ref, dtype=np.float64)
+    shape = np.broadcast_shapes(pos_ref.shape, att_ref.shape)
+    R = np.zeros(shape[:-1] + (NR,))
+    R[..., R_POS] = pos_ref
+    R[..., R_ATT] = att_ref
+    return R
+
+
+def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails):
+    """Shared time loop. ``control(X, R, pl, extra) -> (U, flags)``; ``per_vehicle`` lists
+    the extra arrays with a leading batch axis (compressed with the batch when vehicles
+    stop)."""
+    X = np.array(np.atleast_2d(X0), dtype=np.float64)
+    B = X.shape[0]
+    pl = Plant(P)
+    if pl.batched and pl.P.shape[0] != B:
+        raise ValueError("P has a different number of rows than X0")
+    R = np.asarray(R, dtype=np.float64)
+    R_batched = R.ndim == 2
+    R = np.atleast_2d(R)
+    extra = [(np.asarray(e), bool(b)) for e, b in per_vehicle]
+    qref = euler_to_quat(R[:, R_ATT])          # attitude error of the summary
+    out_x = np.empty_like(X)
+    out_sum = np.zeros((B, NSUM))
+    out_status = np.zeros(B, dtype=np.int64)
+    out_steps = np.full(B, n_steps, dtype=np.int64)
+    idx = np.arange(B)                         # rows still running
+    summ = np.zeros((B, NSUM))
+    flags_acc = np.zeros(B, dtype=np.int64)
+    nmax_fail = pl.nmax[:, None] * (1.0 + 1e-6)
+
+    def stop(rows_local, status, k):
+        """Record the vehicles ``rows_local`` (of the running set) as stopped after ``k``
+        steps and drop them from the running arrays; returns the keep mask."""
+        nonlocal X, R, qref, idx, summ, flags_acc, pl, extra, nmax_fail
+        g = idx[rows_local]
+        out_x[g] = X[rows_local]
+        summ[rows_local, S_FLAGS] = flags_acc[rows_local]
+        out_sum[g] = summ[rows_local]
+        out_status[g] = status[rows_local]
+        out_steps[g] = k
+        keep = np.ones(idx.size, dtype=bool)
+        keep[rows_local] = False
+        idx, X, summ, flags_acc = idx[keep], X[keep], summ[keep], flags_acc[keep]
+        if R_batched:
+            R, qref = R[keep], qref[keep]
+        if pl.batched:
+            pl = pl.take(keep)
+            nmax_fail = nmax_fail[keep]
+        extra = [(e[keep] if b else e, b) for e, b in extra]
+        return keep
+
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for k in range(n_steps):
+            if idx.size == 0:
+                break
+            U, flags = control(X, R, pl, [e for e, _ in extra])
+            apply_command(X, U, pl)
+            # summary, sampled after the command is applied
+            e2 = np.einsum("bi,bi->b", X[:, POS] - R[:, R_POS], X[:, POS] - R[:, R_POS])
+            summ[:, S_POS_SQ] += e2
+            np.maximum(summ[:, S_POS_MAX], np.sqrt(e2), out=summ[:, S_POS_MAX])
+            dot = np.abs(np.einsum("bi,bi->b", np.broadcast_to(qref, (X.shape[0], 4)),
+                                   X[:, QUAT]))
+            ang = 2.0 * np.arccos(np.minimum(dot, 1.0))
+            summ[:, S_ATT_SQ] += ang * ang
+            np.maximum(summ[:, S_ATT_MAX], ang, out=summ[:, S_ATT_MAX])
+            np.maximum(summ[:, S_ROTOR_MAX], X[:, ROTOR].max(axis=1), out=summ[:, S_ROTOR_MAX])
+            np.maximum(summ[:, S_TILT_MAX], np.abs(X[:, TILT]).max(axis=1),
+                       out=summ[:, S_TILT_MAX])
+            summ[:, S_SAMPLES] += 1.0
+            flags_acc |= flags
+            if overspeed_fails:
+                bad = np.flatnonzero(flags & FLAG_ROTOR_LIMIT)
+                if bad.size:
+                    U = U[stop(bad, np.full(idx.size, STATUS_OVERSPEED), k)]
+                    if idx.size == 0:
+                        break
+            X = rk4_step(X, U, pl, dt)
+            # failure checks
+            status = np.zeros(X.shape[0], dtype=np.int64)
+            qx, qy = X[:, 7], X[:, 8]
+            status[1.0 - 2.0 * (qx * qx + qy * qy) < flip_cos] = STATUS_FLIP
+            status[(X[:, ROTOR] > nmax_fail).any(axis=1)] = STATUS_OVERSPEED
+            status[~np.isfinite(X).all(axis=1)] = STATUS_NONFINITE
+            failed = np.flatnonzero(status)
+            if failed.size:
+                stop(failed, status, k + 1)
+    summ[:, S_FLAGS] = flags_acc
+    out_x[idx] = X
+    out_sum[idx] = summ
+    return SimResult(out_x, out_sum, out_status, out_steps)
+
+
+def simulate_tilt_lqr(X0: np.ndarray, P: np.ndarray, Kp: np.ndarray, Kt: np.ndarray,
+                      A_pinv: np.ndarray, pos_ref: np.ndarray, att_ref: np.ndarray,
+                      dt: float = 1e-3, n_steps: int = 1000, *, feedforward: bool = False,
+                      flip_cos: float = -2.0, overspeed_fails: bool = False) -> SimResult:
+    """Tilt-rotor LQR closed loop of a batch, setpoint reference, controller every step.
+
+    ``X0`` ``(B, NX)``; ``P`` ``(NP,)`` or ``(B, NP)``; ``Kp``, ``Kt`` ``(3, 6)`` or
+    ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``; ``pos_ref`` (m, NED) and
+    ``att_ref`` (rad, ZYX) ``(3,)`` or ``(B, 3)``. A vehicle stops (final state kept) when
+    its state is not finite, a rotor exceeds its limit, ``R_33 < flip_cos`` or (with
+    ``overspeed_fails``) the allocation clips a rotor, as in rotorlab's closed loop.
+    """
+    Kp, Kt, A_pinv = (np.asarray(a, dtype=np.float64) for a in (Kp, Kt, A_pinv))
+    per_vehicle = [(Kp, Kp.ndim == 3), (Kt, Kt.ndim == 3), (A_pinv, A_pinv.ndim == 3)]
+
+    def control(X, R, pl, extra):
+        U, _, flags = _lqr(X, R, pl, extra[0], extra[1], extra[2], feedforward)
+        return U, flags
+
+    return _run(X0, P, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
+                n_steps, flip_cos, overspeed_fails)
+
+
+def simulate_conventional_smc(X0: np.ndarray, P: np.ndarray, M_inv: np.ndarray,
+                              pos_ref: np.ndarray, att_ref: np.ndarray, dt: float = 1e-3,
+                              n_steps: int = 1000, *, mode: str = "attitude",
+                              att_gains=(5.0, 1.0, 3.0), alt_gains=(5.0, 1.0, 3.0),
+                              xy_gains=(1.0, 0.1, 0.5), boundary_layer: float = 0.0,
+                              max_tilt: float = math.radians(30.0), flip_cos: float = -2.0,
+                              overspeed_fails: bool = False) -> SimResult:
+    """Conventional-quadrotor backstepping SMC closed loop of a batch (``mode`` ``"attitude"``
+    or ``"position"``), setpoint reference, controller every step. ``M_inv`` ``(4, 4)`` or
+    ``(B, 4, 4)``; gains ``(k, q, alpha)`` ``(3,)`` or ``(B, 3)``; the rest as
+    :func:`simulate_tilt_lqr`."""
+    arrs = [np.asarray(a, dtype=np.float64) for a in (M_inv, att_gains, alt_gains, xy_gains)]
+    per_vehicle = [(arrs[0], arrs[0].ndim == 3)] + [(a, a.ndim == 2) for a in arrs[1:]]
+
+    def control(X, R, pl, extra):
+        C = SMCParams(extra[0], mode, extra[1], extra[2], extra[3], boundary_layer, max_tilt)
+        U, flags, _, _ = _smc(X, R, pl, C)
+        return U, flags
+
+    return _run(X0, P, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
+                n_steps, flip_cos, overspeed_fails)
+
+
+# --------------------------------------------------------------------------- setup helpers
+# (the only places that use rotorlab: gain matrices and allocation inverses)
+
+
+def lqr_setup(P: np.ndarray, config: Any = None) -> dict[str, Any]:
+    """``Kp``, ``Kt``, ``A_pinv`` and ``feedforward`` for :func:`simulate_tilt_lqr` from
+    rotorlab's ``LQRConfig`` (default: the paper's weights) and ``allocation_pinv``."""
+    from rotorlab.control.allocation import allocation_pinv
+    from rotorlab.control.lqr import LQRConfig
+    cfg = config if config is not None else LQRConfig()
+    Kp, Kt = cfg.gains(P[P_MASS], P[P_IXX], P[P_IYY], P[P_IZZ])
+    return {"Kp": Kp, "Kt": Kt, "A_pinv": allocation_pinv(P), "feedforward": cfg.feedforward}
+
+
+def smc_setup(P: np.ndarray, config: Any = None) -> dict[str, Any]:
+    """Keyword arguments of :func:`simulate_conventional_smc` (and the fields of
+    :class:`SMCParams`) from rotorlab's ``SMCConfig`` and ``mixer_inverse``."""
+    from rotorlab.control.allocation import mixer_inverse
+    from rotorlab.control.smc import SMCConfig
+    cfg = config if config is not None else SMCConfig()
+    g = lambda s: np.array([s.k, s.q, s.alpha])  # noqa: E731
+    return {"M_inv": mixer_inverse(P), "mode": cfg.mode, "att_gains": g(cfg.attitude),
+            "alt_gains": g(cfg.altitude), "xy_gains": g(cfg.xy),
+            "boundary_layer": cfg.boundary_layer, "max_tilt": cfg.max_tilt}
+
+
+def hover_states(P: np.ndarray, B: int, spread: float = 0.0, seed: int = 0) -> np.ndarray:
+    """``B`` hover states (rotors at hover speed, tilts zero) with positions, attitudes and
+    velocities perturbed uniformly by ``spread`` (m, rad/10, m/s/10)."""
+    P = np.asarray(P, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    X = np.zeros((B, NX))
+    X[:, POS] = rng.uniform(-spread, spread, (B, 3))
+    X[:, VEL] = rng.uniform(-spread, spread, (B, 3)) * 0.1
+    X[:, QUAT] = euler_to_quat(rng.uniform(-spread, spread, (B, 3)) * 0.1)
+    X[:, ROTOR] = math.sqrt(P[P_MASS] * P[P_G] / (4.0 * P[P_KF]))
+    return X
+
+
+# --------------------------------------------------------------------------- benchmark
+
+
+def _bench() -> None:  # pragma: no cover - manual benchmark
+    import time
+
+    from rotorlab.params import ModelOptions, load_preset, pack
+
+    def timed(fn, B, steps):
+        t0 = time.perf_counter()
+        res = fn(B, steps)
+        dt_ = time.perf_counter() - t0
+        ok = int((res.status == 0).sum())
+        return B * steps / dt_, dt_, ok
+
+    P2 = pack(load_preset("paper2"), ModelOptions())
+    lq = lqr_setup(P2)
+    P1 = pack(load_preset("paper1"), ModelOptions())
+    sm = smc_setup(P1)
+
+    def lqr_run(B, steps):
+        return simulate_tilt_lqr(hover_states(P2, B, 0.2), P2, lq["Kp"], lq["Kt"],
+                                 lq["A_pinv"], [0.5, -0.5, -1.0], [0.0, 0.0, 0.3], 1e-3, steps)
+
+    def smc_run(B, steps):
+        kw = {k: v for k, v in sm.items()}
+        return simulate_conventional_smc(hover_states(P1, B, 0.2), P1, pos_ref=[0, 0, -1.0],
+                                         att_ref=[0.0, 0.0, 0.3], dt=1e-3, n_steps=steps, **kw)
+
+    for name, fn in (("tilt-rotor LQR (paper2)", lqr_run), ("conventional SMC (paper1)", smc_run)):
+        fn(1, 10)
+        for B, steps in ((1, 2000), (100, 1000), (10000, 200)):
+            rate, el, ok = timed(fn, B, steps)
+            print(f"{name:28s} B={B:6d} steps={steps:5d}: {rate:12.0f} vehicle-steps/s "
+                  f"({el:.2f} s, {ok}/{B} ok)")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    _bench()

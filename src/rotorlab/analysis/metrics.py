@@ -1,0 +1,121 @@
+"""Metrics of a run: per-axis step response (settling time, overshoot), final error,
+tracking RMSE, actuator peaks. Positions in m, angles in rad (SI) unless a key says ``_deg``.
+
+Step segments: the run is cut wherever the reference of an axis jumps (a setpoint at t = 0,
+each edge of a square wave). In a segment whose reference is constant, the step is
+``target - value at the segment start``; the settling time is measured from the segment
+start to the last time the axis is outside ``band * |step|`` of the target (null when the
+step is below 1e-9 or the axis never settles), the overshoot is the largest excursion past
+the target in the step's direction, in % of the step. An axis's figures are the worst of
+its steps. RMSE is over the tracking phase (from ``tracking_start``) when the reference
+moves, null otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .. import layout as L
+from ..control.allocation import FLAG_NAMES
+from ..sim.closed_loop import S_FLAGS
+
+AXES = ("x", "y", "z", "phi", "theta", "psi")
+
+
+def _segments(ref: np.ndarray, t: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges ``[a, b)`` between reference jumps (a jump: a change larger than what the
+    smooth motion of the reference could make in one sample)."""
+    d = np.abs(np.diff(ref))
+    jumps = np.nonzero(d > 1e-6)[0] + 1
+    cuts = [0] + [int(j) for j in jumps] + [len(ref)]
+    return [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, ref: np.ndarray, band: float,
+                 wrap: bool = False) -> list[dict[str, Any]]:
+    """Step-response figures of every constant-reference segment of one axis."""
+    out = []
+    for a, b in _segments(ref, t):
+        seg_ref = ref[a:b]
+        if np.ptp(seg_ref) > 1e-12:
+            continue
+        target = seg_ref[0]
+        e = y[a:b] - target
+        if wrap:
+            e = (e + math.pi) % (2 * math.pi) - math.pi
+        step = -e[0]
+        if abs(step) < 1e-9:
+            continue
+        outside = np.nonzero(np.abs(e) > band * abs(step))[0]
+        if len(outside) == 0:
+            settle: float | None = 0.0
+        elif outside[-1] == len(e) - 1:
+            settle = None
+        else:
+            settle = float(t[a + outside[-1] + 1] - t[a])
+        over = max(0.0, float(np.max(e * math.copysign(1.0, step)))) / abs(step) * 100.0
+        out.append({"t_start_s": float(t[a]), "step": float(step), "target": float(target),
+                    "settling_time_s": settle, "settled": settle is not None,
+                    "overshoot_pct": over})
+    return out
+
+
+def compute_metrics(result: Any) -> dict[str, Any]:
+    """``metrics.json`` of a :class:`~rotorlab.sim.simulate.SimResult`."""
+    sc = result.scenario
+    t = result.t
+    eul = result.euler
+    values = np.column_stack([result.position, eul]) if len(t) else np.zeros((0, 6))
+    refs = result.r[:, [L.R_POS0, L.R_POS0 + 1, L.R_POS0 + 2, L.R_ATT0, L.R_ATT0 + 1,
+                        L.R_ATT0 + 2]]
+    moving = sc.tracking_start is not None
+    m: dict[str, Any] = {"status": result.status.label, "message": result.message,
+                         "scenario": sc.name, "duration_s": sc.duration,
+                         "simulated_s": float(t[-1]) if len(t) else 0.0,
+                         "steps": int(result.steps)}
+    all_steps = []
+    for j, name in enumerate(AXES):
+        if len(t) == 0:
+            m[name] = {"settling_time_s": None, "overshoot_pct": None, "final_error": None,
+                       "rmse": None}
+            continue
+        wrap = name == "psi"
+        err = values[:, j] - refs[:, j]
+        if wrap:
+            err = (err + math.pi) % (2 * math.pi) - math.pi
+        steps = step_metrics(t, values[:, j], refs[:, j], sc.settle_band, wrap)
+        for s in steps:
+            s["axis"] = name
+        all_steps += steps
+        ax: dict[str, Any] = {
+            "settling_time_s": None, "overshoot_pct": None, "settled": None,
+            "final_error": float(err[-1]), "max_abs_error": float(np.max(np.abs(err))),
+            "rmse": None}
+        if steps:
+            ax["settled"] = all(s["settled"] for s in steps)
+            ax["settling_time_s"] = (max(s["settling_time_s"] for s in steps)
+                                     if ax["settled"] else None)
+            ax["overshoot_pct"] = max(s["overshoot_pct"] for s in steps)
+        if moving:
+            sel = t >= sc.tracking_start
+            if np.any(sel):
+                ax["rmse"] = float(np.sqrt(np.mean(err[sel] ** 2)))
+        m[name] = ax
+    if moving and len(t):
+        sel = t >= sc.tracking_start
+        pe = np.linalg.norm(values[sel, :3] - refs[sel, :3], axis=1)
+        m["tracking"] = {"start_s": sc.tracking_start,
+                         "position_rmse_m": float(np.sqrt(np.mean(pe ** 2))),
+                         "position_error_max_m": float(np.max(pe))}
+    if sc.reference_kind == "attitude_square":
+        m["attitude_steps"] = [s for s in all_steps if s["axis"] in ("phi", "theta", "psi")]
+    x = result.x
+    m["peak_rotor_speed_rad_s"] = float(np.max(x[:, L.ROTOR0:L.ROTOR0 + 4])) if len(t) else None
+    m["peak_tilt_deg"] = (float(np.degrees(np.max(np.abs(x[:, L.TILT0:L.TILT0 + 4]))))
+                          if len(t) else None)
+    flags = int(result.summary[S_FLAGS])
+    m["allocation_flags"] = [n for bit, n in FLAG_NAMES.items() if flags & bit]
+    return m

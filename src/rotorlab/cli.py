@@ -1,0 +1,192 @@
+"""``rotorlab`` command line: list, run, params, design, bench.
+
+Exit codes: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
+wrong); 3 the simulation failed (its files are still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any, Sequence
+
+from .errors import ConfigError
+
+EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        sys.stderr.write(f"rotorlab: {message}\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from .scenarios.scenario import builtin_names, load_raw
+
+    names = builtin_names()
+    width = max(len(n) for n in names)
+    for n in names:
+        raw, _ = load_raw(n)
+        print(f"{n:<{width}}  {raw.get('description', '')}")
+    return EXIT_OK
+
+
+def _summary_rows(metrics: dict[str, Any]) -> list[tuple[str, str, str, str, str]]:
+    rows = []
+    for ax in ("x", "y", "z", "phi", "theta", "psi"):
+        m = metrics[ax]
+        angle = ax in ("phi", "theta", "psi")
+        conv = math.degrees if angle else (lambda v: v)
+        unit = "deg" if angle else "m"
+
+        def f(v: Any, fmt: str, c: Any = lambda v: v) -> str:
+            return "-" if v is None else format(c(v), fmt)
+        rows.append((ax, f(m["settling_time_s"], ".3f"), f(m["overshoot_pct"], ".2f"),
+                     f(m["final_error"], ".2e", conv) + f" {unit}",
+                     f(m["rmse"], ".2e", conv) + (f" {unit}" if m["rmse"] is not None else "")))
+    return rows
+
+
+def print_summary(metrics: dict[str, Any]) -> None:
+    """The short summary table of a run."""
+    print(f"scenario {metrics['scenario']}: {metrics['status']} ({metrics['message']})")
+    print(f"  {'axis':<6}{'settle [s]':>11}{'overshoot %':>13}{'final error':>16}"
+          f"{'rmse':>16}")
+    for ax, st, ov, fe, rm in _summary_rows(metrics):
+        print(f"  {ax:<6}{st:>11}{ov:>13}{fe:>16}{rm:>16}")
+    extra = [f"peak rotor speed {metrics['peak_rotor_speed_rad_s']:.1f} rad/s"]
+    if metrics.get("peak_tilt_deg"):
+        extra.append(f"peak tilt {metrics['peak_tilt_deg']:.2f} deg")
+    if "tracking" in metrics:
+        extra.append(f"tracking RMSE {metrics['tracking']['position_rmse_m']:.4f} m")
+    if metrics["allocation_flags"]:
+        extra.append("limits hit: " + ", ".join(metrics["allocation_flags"]))
+    print("  " + "; ".join(extra))
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .analysis.metrics import compute_metrics
+    from .scenarios.scenario import load_scenario
+    from .sim.simulate import simulate
+
+    sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
+    out = args.out or f"out/{sc.name}"
+    t0 = time.perf_counter()
+    res = simulate(sc)
+    wall = time.perf_counter() - t0
+    res.write(out, plots=not args.no_plots)
+    print_summary(compute_metrics(res))
+    print(f"  simulated {res.steps} steps in {wall:.3f} s; files in {out}/")
+    if not res.ok:
+        sys.stderr.write(f"rotorlab: simulation failed {res.message}\n")
+        return EXIT_SIM_FAILED
+    return EXIT_OK
+
+
+def _cmd_params(args: argparse.Namespace) -> int:
+    from .params import UNITS, inertia_warnings, load_preset, preset_dict
+
+    v = load_preset(args.name)
+    data, src = preset_dict(args.name)
+    print(f"{v.name}: {data.get('description', '')}")
+    print(f"  source: {v.source}")
+    for table in ("vehicle", "motor"):
+        if table not in data:
+            continue
+        print(f"  [{table}]")
+        for k, val in data[table].items():
+            print(f"    {k:<16} {val!s:>12}  {UNITS.get(k, '')}")
+    print(f"  derived: hover rotor speed {v.hover_rotor_speed:.2f} rad/s")
+    for w in inertia_warnings(v):
+        print(f"  note: {w}")
+    return EXIT_OK
+
+
+def _fmt_matrix(rows: list[list[float]], fmt: str = "12.4e") -> str:
+    return "\n".join("    " + " ".join(format(x, fmt) for x in r) for r in rows)
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    from .control.design import design_report
+    from .scenarios.scenario import load_scenario
+
+    sc = load_scenario(args.scenario, args.set or [])
+    rep = design_report(sc)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return EXIT_OK
+    print(f"design of {rep['scenario']} ({rep['controller']})")
+    print("  allocation matrix A (rows Fx Fy Fz Mx My Mz, FRD; columns N_l1 N_v1 ... N_l4 N_v4)")
+    print(_fmt_matrix(rep["allocation_matrix"]))
+    if rep["lqr_gains"] is not None:
+        for k in ("position", "attitude"):
+            print(f"  LQR gain K_{k} (3x6, per axis [error, error rate])")
+            print(_fmt_matrix(rep["lqr_gains"][k], "10.4f"))
+    else:
+        print(f"  SMC: {json.dumps(rep['smc'])}")
+    for k, poles in rep["closed_loop_poles"].items():
+        print(f"  closed-loop poles ({k}): " + ", ".join(
+            f"{re:.3f}{im:+.3f}j" for re, im in poles))
+    h = rep["hover"]
+    print("  hover (level): rotor speed " + ", ".join(f"{n:.2f}" for n in h["rotor_speed_rad_s"])
+          + " rad/s; tilt " + ", ".join(f"{a:.4f}" for a in h["tilt_rad"]) + " rad")
+    h = rep["hover_at_reference_attitude"]
+    print(f"  hover at {h['attitude_deg']} deg: rotor speed "
+          + ", ".join(f"{n:.2f}" for n in h["rotor_speed_rad_s"]) + " rad/s; tilt "
+          + ", ".join(f"{a:.4f}" for a in h["tilt_rad"]) + " rad")
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    return run_bench(quick=args.quick, as_json=args.json)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``rotorlab`` command."""
+    p = _Parser(prog="rotorlab", description="Model, control and simulate quadrotors "
+                "(conventional and tilt-rotor).")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    s = sub.add_parser("list", help="built-in scenarios")
+    s.set_defaults(func=_cmd_list)
+    s = sub.add_parser("run", help="run a built-in scenario or a scenario TOML file")
+    s.add_argument("scenario", metavar="NAME_OR_PATH")
+    s.add_argument("--out", metavar="DIR", help="output folder (default out/NAME)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario key (dotted path), repeatable")
+    s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
+    s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
+    s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    s.set_defaults(func=_cmd_run)
+    s = sub.add_parser("params", help="print a vehicle preset with units")
+    s.add_argument("name", metavar="NAME")
+    s.set_defaults(func=_cmd_params)
+    s = sub.add_parser("design", help="print a scenario's controller design")
+    s.add_argument("scenario", metavar="NAME_OR_PATH")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE")
+    s.add_argument("--json", action="store_true", help="one JSON object")
+    s.set_defaults(func=_cmd_design)
+    s = sub.add_parser("bench", help="measure simulation speed against a numpy baseline")
+    s.add_argument("--json", action="store_true", help="one JSON object")
+    s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")
+    s.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as e:
+        sys.stderr.write(f"rotorlab: {e}\n")
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,77 @@
+"""What a scenario's controller is made of, as data: allocation matrix, gains, hover trim,
+closed-loop poles and the vehicle parameters (``rotorlab design``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+
+from .. import layout as L
+from ..frames import euler_to_rotation
+from ..geometry import conventional_mixer, wrench_matrix
+from ..params import vehicle_to_dict
+from .allocation import FLAG_NAMES, allocate_tilt, allocation_pinv
+from .lqr import LQRConfig, closed_loop_poles
+from .smc import SMCConfig
+
+
+def hover_trim(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
+               psi: float = 0.0) -> dict[str, Any]:
+    """Rotor speeds (rad/s) and tilts (rad) that hold the vehicle still at an attitude (rad):
+    body wrench ``[R^T [0, 0, -m g]; 0]`` through the allocation."""
+    R = euler_to_rotation(phi, theta, psi)
+    w = np.concatenate([R.T @ np.array([0.0, 0.0, -P[L.P_MASS] * P[L.P_G]]), np.zeros(3)])
+    u = np.zeros(L.NU)
+    flags = allocate_tilt(w, allocation_pinv(P), P, u)
+    return {"attitude_deg": [math.degrees(a) for a in (phi, theta, psi)],
+            "rotor_speed_rad_s": u[:4].tolist(), "tilt_rad": u[4:].tolist(),
+            "flags": [n for b, n in FLAG_NAMES.items() if flags & b]}
+
+
+def _complex_list(ev: np.ndarray) -> list[list[float]]:
+    ev = sorted(ev, key=lambda z: (z.real, z.imag))
+    return [[float(z.real), float(z.imag)] for z in ev]
+
+
+def design_report(scenario: Any) -> dict[str, Any]:
+    """The design of a scenario as a JSON-ready dict (see ``rotorlab design --json``).
+
+    ``allocation_matrix``: 6x8, rows body Fx, Fy, Fz, Mx, My, Mz (FRD), columns
+    N_l1, N_v1, ..., N_l4, N_v4. ``lqr_gains``: ``position`` and ``attitude`` 3x6, state
+    order per axis [error, error rate]. ``closed_loop_poles``: ``[re, im]`` pairs, 1/s.
+    """
+    sc = scenario
+    P = sc.params
+    v = sc.vehicle
+    out: dict[str, Any] = {"scenario": sc.name, "controller": sc.controller_kind,
+                           "allocation_matrix": wrench_matrix(P).tolist()}
+    ctrl = sc.controller
+    if isinstance(ctrl, LQRConfig):
+        Kp, Kt = ctrl.gains(v.mass, v.ixx, v.iyy, v.izz)
+        out["lqr_gains"] = {"position": Kp.tolist(), "attitude": Kt.tolist()}
+        poles = closed_loop_poles(ctrl, v.mass, v.ixx, v.iyy, v.izz)
+        out["closed_loop_poles"] = {k: _complex_list(p) for k, p in poles.items()}
+        out["weights"] = {"q_position": list(ctrl.q_position), "r_position":
+                          list(ctrl.r_position), "q_attitude": list(ctrl.q_attitude),
+                          "r_attitude": list(ctrl.r_attitude), "feedforward": ctrl.feedforward}
+    else:
+        assert isinstance(ctrl, SMCConfig)
+        out["lqr_gains"] = None
+        out["smc"] = {"mode": ctrl.mode, "boundary_layer": ctrl.boundary_layer,
+                      "max_tilt_deg": math.degrees(ctrl.max_tilt),
+                      **{g: asdict(getattr(ctrl, g)) for g in ("attitude", "altitude", "xy")}}
+        out["mixer"] = conventional_mixer(P).tolist()
+        # sliding dynamics on S = 0: de/dt = -alpha e; reaching: dS/dt = -k S
+        out["closed_loop_poles"] = {
+            g: _complex_list(np.array([-getattr(ctrl, g).alpha, -getattr(ctrl, g).k],
+                                      dtype=complex)) for g in ("attitude", "altitude", "xy")}
+    att = sc.reference[3:6]
+    out["hover"] = hover_trim(P)
+    out["hover_at_reference_attitude"] = hover_trim(P, *att)
+    params = vehicle_to_dict(v)
+    params["hover_rotor_speed_rad_s"] = v.hover_rotor_speed
+    out["params"] = params
+    return out

@@ -52,7 +52,7 @@ P_OPTIONS = slice(P_SMALL_ANGLE, NP)
 ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2
 SERVO_IDEAL, SERVO_FIRST_ORDER, SERVO_SECOND_ORDER = 0, 1, 2
 
-FLAG_NO_THRUST, FLAG_ROTOR_LIMIT, FLAG_TILT_LIMIT = 1, 2, 4
+FLAG_NO_THRUST, FLAG_ROTOR_LIMIT, FLAG_TILT_LIMIT, FLAG_ROTOR_FLOOR = 1, 2, 4, 8
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
 SUMMARY_NAMES = ("pos_sq", "pos_max", "att_sq", "att_max", "rotor_max", "tilt_max",
                  "samples", "flags")
@@ -64,29 +64,23 @@ NSUM = 8
 # --------------------------------------------------------------------------- small helpers
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``a x b`` over the last axis (broadcasting); cheaper than ``np.cross`` for small B."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0), axis=-1)
+def _rotation_entries(q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The nine entries ``(r00, r01, ..., r22)`` (each ``(B,)``) of the body-to-world rotation
+    of quaternions ``q`` ``(B, 4)`` ``[w, x, y, z]``, normalised first."""
+    nrm = np.sqrt(np.einsum("bi,bi->b", q, q))
+    w, x, y, z = (q[:, i] / nrm for i in range(4))
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    return (1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+            2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+            2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy))
 
 
 def quat_to_rotation(q: np.ndarray) -> np.ndarray:
     """``(B, 3, 3)`` body-to-world rotations of quaternions ``q`` ``(B, 4)`` ``[w, x, y, z]``
     (normalised first)."""
-    q = q / np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[:, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    R[:, 0, 1] = 2.0 * (x * y - w * z)
-    R[:, 0, 2] = 2.0 * (x * z + w * y)
-    R[:, 1, 0] = 2.0 * (x * y + w * z)
-    R[:, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    R[:, 1, 2] = 2.0 * (y * z - w * x)
-    R[:, 2, 0] = 2.0 * (x * z - w * y)
-    R[:, 2, 1] = 2.0 * (y * z + w * x)
-    R[:, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return R
+    q = np.atleast_2d(q)
+    return np.stack(_rotation_entries(q), axis=-1).reshape(q.shape[0], 3, 3)
 
 
 def quat_to_euler(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,31 +113,30 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 class Plant:
     """A packed parameter array ``P`` ``(NP,)`` or ``(Bp, NP)`` unpacked once into
-    broadcastable arrays (leading axis ``Bp`` = 1 or B) and the rotor geometry.
+    broadcastable arrays and the rotor geometry.
 
-    The model options (last six slots) must be the same in every row.
+    Per-vehicle scalars have shape ``(Bp,)``. Per-rotor arrays (``*4``, one column per rotor)
+    have shape ``(batch, 4)``, materialised contiguous when ``batch`` is given (numpy is several
+    times faster on contiguous ``(B, 4)`` operands than when broadcasting a ``(1, 4)`` one),
+    else ``(Bp, 4)``. The model options (last six slots) must be the same in every row.
     """
 
-    def __init__(self, P: np.ndarray):
+    def __init__(self, P: np.ndarray, batch: int | None = None):
         P = np.atleast_2d(np.asarray(P, dtype=np.float64))
         if P.shape[-1] != NP:
             raise ValueError(f"P must have {NP} columns, got shape {P.shape}")
         opts = P[:, P_OPTIONS]
         if not np.all(opts == opts[0]):
             raise ValueError("model options differ between rows of P")
+        if batch is not None and P.shape[0] not in (1, batch):
+            raise ValueError(f"P has {P.shape[0]} rows for a batch of {batch}")
         self.P = P
+        self.batch = batch
         self.batched = P.shape[0] > 1
         c = P.T  # each c[k] has shape (Bp,)
         self.m, self.g = c[P_MASS], c[P_G]
         self.inertia = P[:, P_IXX:P_IZZ + 1]                   # (Bp, 3)
-        self.kf, self.km, self.arm = c[P_KF], c[P_KM], c[P_ARM]
-        self.jr, self.ja = c[P_JR], c[P_JA]
-        self.spin = P[:, P_SPIN]                               # (Bp, 4)
-        self.nmax, self.tilt_max, self.rate_max = c[P_NMAX], c[P_TILT_MAX], c[P_TILT_RATE_MAX]
-        self.mb, self.mb0, self.mb1, self.mb2 = c[P_MB], c[P_MBETA0], c[P_MBETA1], c[P_MBETA2]
-        self.vmax, self.kw = c[P_VMAX], c[P_MKW]
-        self.rotor_tau, self.servo_tau = c[P_ROTOR_TAU], c[P_SERVO_TAU]
-        self.wn, self.zeta = c[P_SERVO_WN], c[P_SERVO_ZETA]
+        self.nmax, self.tilt_max = c[P_NMAX], c[P_TILT_MAX]
         o = opts[0]
         self.small_angle = o[0] != 0.0
         self.rigid_coupling = o[1] != 0.0
@@ -151,86 +144,122 @@ class Plant:
         self.servo_reaction = o[3] != 0.0
         self.rotor_model = int(o[4])
         self.servo_model = int(o[5])
-        # arm frames Rz(a_i), (Bp, 4, 3, 3)
+
+        rows = P.shape[0] if batch is None else batch
+
+        def r4(v):  # (Bp, 1) or (Bp, 4) -> contiguous (rows, 4)
+            return np.ascontiguousarray(np.broadcast_to(v, (rows, 4)))
+
+        col = lambda k: P[:, k:k + 1]  # noqa: E731
+        # arm frames Rz(a_i): first column [ca, sa, 0] (the arm, which Rx(alpha) leaves
+        # alone), second [-sa, ca, 0]; hub O_i = l Rz(a_i) e_x.
         a = P[:, P_ARM_ANGLE]
         ca, sa = np.cos(a), np.sin(a)
-        Rz = np.zeros(a.shape + (3, 3))
-        Rz[..., 0, 0], Rz[..., 0, 1] = ca, -sa
-        Rz[..., 1, 0], Rz[..., 1, 1] = sa, ca
-        Rz[..., 2, 2] = 1.0
-        self.Rz = Rz
-        self.ex = Rz[..., :, 0]            # rotor-frame x axis (the arm; Rx leaves it)
-        self.ey_arm = Rz[..., :, 1]
-        self.ez_arm = Rz[..., :, 2]
-        self.hub = self.arm[:, None, None] * self.ex           # O_i, (Bp, 4, 3)
-        self.spin_km = (self.spin * self.km[:, None])[..., None]  # (Bp, 4, 1)
-        self.spin_jr = self.spin * self.jr[:, None]            # (Bp, 4)
+        self.ca4, self.sa4 = r4(ca), r4(sa)
+        self.hub_x4, self.hub_y4 = r4(col(P_ARM) * ca), r4(col(P_ARM) * sa)
+        self.kf4, self.ja4 = r4(col(P_KF)), r4(col(P_JA))
+        self.spin_km4 = r4(P[:, P_SPIN] * col(P_KM))
+        self.spin_jr4 = r4(P[:, P_SPIN] * col(P_JR))
+        self.nmax4, self.tilt_max4 = r4(col(P_NMAX)), r4(col(P_TILT_MAX))
+        self.rate_max4 = r4(col(P_TILT_RATE_MAX))
+        self.rotor_tau4, self.servo_tau4 = r4(col(P_ROTOR_TAU)), r4(col(P_SERVO_TAU))
+        self.wn4, self.zeta4 = r4(col(P_SERVO_WN)), r4(col(P_SERVO_ZETA))
+        self.mb4, self.mb04 = r4(col(P_MB)), r4(col(P_MBETA0))
+        self.mb14, self.mb24 = r4(col(P_MBETA1)), r4(col(P_MBETA2))
+        self.vmax4, self.kw4 = r4(col(P_VMAX)), r4(col(P_MKW))
 
     def take(self, keep: np.ndarray) -> "Plant":
-        """The plant of the rows ``keep`` (itself when the parameters are shared)."""
-        return Plant(self.P[keep]) if self.batched else self
+        """The plant of the rows ``keep`` (a boolean mask of the batch)."""
+        n = int(np.count_nonzero(keep))
+        return Plant(self.P[keep] if self.batched else self.P,
+                     None if self.batch is None else n)
 
 
-def _as_plant(P: Any) -> Plant:
-    return P if isinstance(P, Plant) else Plant(P)
+def _as_plant(P: Any, batch: int | None = None) -> Plant:
+    return P if isinstance(P, Plant) else Plant(P, batch)
 
 
 def _actuators(X: np.ndarray, U: np.ndarray, pl: Plant, dX: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:
     """Rotor and servo slots of ``dX``; returns the servos' tilt rates and accelerations."""
-    n, n_c = X[:, ROTOR], U[:, CMD_ROTOR]
     if pl.rotor_model == ROTOR_FIRST_ORDER:
-        dX[:, ROTOR] = (n_c - n) / pl.rotor_tau[:, None]
+        dX[:, ROTOR] = (U[:, CMD_ROTOR] - X[:, ROTOR]) / pl.rotor_tau4
     elif pl.rotor_model == ROTOR_DC_MOTOR:
-        b, b0, b1, b2 = (v[:, None] for v in (pl.mb, pl.mb0, pl.mb1, pl.mb2))
-        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + pl.kw[:, None] * (n_c - n)
-        v = np.minimum(np.maximum(v, 0.0), pl.vmax[:, None])
+        n, n_c = np.ascontiguousarray(X[:, ROTOR]), np.ascontiguousarray(U[:, CMD_ROTOR])
+        b, b0, b1, b2 = pl.mb4, pl.mb04, pl.mb14, pl.mb24
+        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + pl.kw4 * (n_c - n)
+        v = np.minimum(np.maximum(v, 0.0), pl.vmax4)
         dn = b * v - b0 - b1 * n - b2 * n * n
         dX[:, ROTOR] = np.where((n <= 0.0) & (dn < 0.0), 0.0, dn)
     else:
         dX[:, ROTOR] = 0.0
 
-    al, al_dot, al_c = X[:, TILT], X[:, TILT_RATE], U[:, CMD_TILT]
-    rmax = pl.rate_max[:, None]
+    rmax = pl.rate_max4
     if pl.servo_model == SERVO_FIRST_ORDER:
-        tau = pl.servo_tau[:, None]
-        rate = (al_c - al) / tau
+        tau = pl.servo_tau4
+        rate = (U[:, CMD_TILT] - X[:, TILT]) / tau
         limited = (rate > rmax) | (rate < -rmax)
         acc = np.where(limited, 0.0, -rate / tau)
         rate = np.minimum(np.maximum(rate, -rmax), rmax)
         dX[:, TILT] = rate
         dX[:, TILT_RATE] = 0.0
     elif pl.servo_model == SERVO_SECOND_ORDER:
-        wn, zeta = pl.wn[:, None], pl.zeta[:, None]
-        acc = wn * wn * (al_c - al) - 2.0 * zeta * wn * al_dot
-        stop = ((al_dot >= rmax) & (acc > 0.0)) | ((al_dot <= -rmax) & (acc < 0.0))
-        acc = np.where(stop, 0.0, acc)
-        rate = al_dot
+        rate = np.ascontiguousarray(X[:, TILT_RATE])
+        wn = pl.wn4
+        acc = wn * wn * (U[:, CMD_TILT] - X[:, TILT]) - 2.0 * pl.zeta4 * wn * rate
+        stop = ((rate >= rmax) & (acc > 0.0)) | ((rate <= -rmax) & (acc < 0.0))
+        acc[stop] = 0.0
         dX[:, TILT] = rate
         dX[:, TILT_RATE] = acc
     else:
-        rate = acc = np.zeros_like(al)
+        rate = acc = None
         dX[:, TILT] = 0.0
         dX[:, TILT_RATE] = 0.0
     return rate, acc
 
 
-def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray, tilt_acc: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """Total rotor force and moment on the body (FRD), each ``(B, 3)``."""
-    n, al = X[:, ROTOR], X[:, TILT]
-    sal, cal = np.sin(al)[..., None], np.cos(al)[..., None]
+def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
+                tilt_acc: np.ndarray | None) -> tuple[tuple[np.ndarray, ...],
+                                                      tuple[np.ndarray, ...]]:
+    """Total rotor force ``(Fx, Fy, Fz)`` and moment ``(Mx, My, Mz)`` on the body (FRD),
+    each component ``(B,)``; ``tilt_rate``/``tilt_acc`` ``(B, 4)`` or ``None`` (ideal servo).
+
+    Works on ``(B, 4)`` component arrays (one column per rotor) of the rotor frames
+    ``B_R_Ri = Rz(a_i) Rx(alpha_i)``.
+    """
+    n = np.ascontiguousarray(X[:, ROTOR])
+    al = np.ascontiguousarray(X[:, TILT])
+    sal, cal = np.sin(al), np.cos(al)
+    ca, sa = pl.ca4, pl.sa4
     # rotor-frame z axis in the body: Rz(a) Rx(alpha) e_z = Rz(a) [0, -sin alpha, cos alpha]
-    ez = cal * pl.ez_arm - sal * pl.ey_arm                     # (B, 4, 3)
-    n2 = (n * n)[..., None]
-    thrust = (-pl.kf[:, None, None] * n2) * ez                 # B_R_Ri [0, 0, -k_f n^2]
-    moment = _cross(pl.hub, thrust) + (pl.spin_km * n2) * ez   # O_i x T_i + B_R_Ri Q_i
-    if pl.servo_reaction:
-        moment -= (pl.ja[:, None] * tilt_acc)[..., None] * pl.ex
-    if pl.gyroscopic:
-        w_rotor = X[:, None, OMEGA] + tilt_rate[..., None] * pl.ex
-        moment += (pl.spin_jr * n)[..., None] * _cross(w_rotor, ez)
-    return thrust.sum(axis=1), moment.sum(axis=1)
+    #   = -sin(alpha) Rz(a) e_y + cos(alpha) e_z
+    ezx, ezy, ezz = sa * sal, -ca * sal, cal
+    n2 = n * n
+    t = -pl.kf4 * n2                      # thrust T_i = B_R_Ri [0, 0, -k_f n^2] = t e_z
+    Tx, Ty, Tz = t * ezx, t * ezy, t * ezz
+    d = pl.spin_km4 * n2                  # drag torque Q_i = B_R_Ri [0, 0, s k_m n^2]
+    # O_i x T_i with O_i = [hub_x, hub_y, 0], plus Q_i
+    Mx = pl.hub_y4 * Tz + d * ezx
+    My = d * ezy - pl.hub_x4 * Tz
+    Mz = pl.hub_x4 * Ty - pl.hub_y4 * Tx + d * ezz
+    if pl.servo_reaction and tilt_acc is not None:   # -J_alpha d2alpha/dt2 B_R_Ri e_x
+        ra = pl.ja4 * tilt_acc
+        Mx -= ra * ca
+        My -= ra * sa
+    if pl.gyroscopic:                     # J_p s n (omega + dalpha/dt e_x) x e_z
+        h = pl.spin_jr4 * n
+        wx, wy, wz = X[:, 10:11], X[:, 11:12], X[:, 12:13]
+        if tilt_rate is not None:
+            wx = wx + tilt_rate * ca
+            wy = wy + tilt_rate * sa
+        Mx += h * (wy * ezz - wz * ezy)
+        My += h * (wz * ezx - wx * ezz)
+        Mz += h * (wx * ezy - wy * ezx)
+    one = _ONES4
+    return (Tx @ one, Ty @ one, Tz @ one), (Mx @ one, My @ one, Mz @ one)
+
+
+_ONES4 = np.ones(4)
 
 
 def _body_rates_from_euler_rates(phi, theta, de):
@@ -250,14 +279,21 @@ def _derivative(X: np.ndarray, U: np.ndarray, pl: Plant) -> np.ndarray:
         b = _body_rates_from_euler_rates(phi, theta, w)
     else:
         b = w
-    F, M = body_wrench(X, pl, tilt_rate, tilt_acc)
-    R = quat_to_rotation(q)
+    (Fx, Fy, Fz), (Mx, My, Mz) = body_wrench(X, pl, tilt_rate, tilt_acc)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation_entries(q)
     dX[:, POS] = X[:, VEL]
-    dX[:, VEL] = np.einsum("bij,bj->bi", R, F) / pl.m[:, None]
-    dX[:, 5] += pl.g
-    if pl.rigid_coupling:
-        M = M - _cross(w, pl.inertia * w)
-    dX[:, OMEGA] = M / pl.inertia
+    dX[:, 3] = (r00 * Fx + r01 * Fy + r02 * Fz) / pl.m
+    dX[:, 4] = (r10 * Fx + r11 * Fy + r12 * Fz) / pl.m
+    dX[:, 5] = (r20 * Fx + r21 * Fy + r22 * Fz) / pl.m + pl.g
+    p, qq, r = w[:, 0], w[:, 1], w[:, 2]
+    ixx, iyy, izz = pl.inertia[:, 0], pl.inertia[:, 1], pl.inertia[:, 2]
+    if pl.rigid_coupling:                 # M - omega x I omega
+        Mx = Mx - (qq * (izz * r) - r * (iyy * qq))
+        My = My - (r * (ixx * p) - p * (izz * r))
+        Mz = Mz - (p * (iyy * qq) - qq * (ixx * p))
+    dX[:, 10] = Mx / ixx
+    dX[:, 11] = My / iyy
+    dX[:, 12] = Mz / izz
     # dq/dt = 1/2 q (x) [0, b]
     qw, qx, qy, qz = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     bp, bq, br = b[:, 0], b[:, 1], b[:, 2]
@@ -281,21 +317,21 @@ def derivative(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant) -> np.ndarra
         P = np.atleast_2d(np.asarray(P, dtype=np.float64))
         opts = P[:, P_OPTIONS]
         if P.shape[0] == 1 or np.all(opts == opts[0]):
-            dX = _derivative(X, U, Plant(P))
+            dX = _derivative(X, U, Plant(P, X.shape[0]))
         else:
             dX = np.empty_like(X)
             _, group = np.unique(opts, axis=0, return_inverse=True)
             for g in np.unique(group):
                 rows = np.flatnonzero(group.ravel() == g)
-                dX[rows] = _derivative(X[rows], U[rows], Plant(P[rows]))
+                dX[rows] = _derivative(X[rows], U[rows], Plant(P[rows], rows.size))
     return dX[0] if single else dX
 
 
 def rk4_step(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant, dt: float) -> np.ndarray:
     """One classical RK4 step of ``dt`` s under the held command; quaternion renormalised.
     Returns the new ``(B, NX)`` states (``X`` is not changed)."""
-    pl = _as_plant(P)
     X = np.atleast_2d(np.asarray(X, dtype=np.float64))
+    pl = _as_plant(P, X.shape[0])
     U = np.broadcast_to(np.asarray(U, dtype=np.float64), (X.shape[0], NU))
     h = 0.5 * dt
     k1 = _derivative(X, U, pl)
@@ -352,7 +388,8 @@ def lqr_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, Kp: np.ndar
     ``(3, 6)`` or ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``. Returns the command
     ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[Fx, Fy, Fz, Mx, My, Mz, flags, 0]``.
     """
-    U, w, flags = _lqr(np.atleast_2d(X), np.atleast_2d(R), _as_plant(P), Kp, Kt, A_pinv,
+    X = np.atleast_2d(X)
+    U, w, flags = _lqr(X, np.atleast_2d(R), _as_plant(P, X.shape[0]), Kp, Kt, A_pinv,
                        feedforward)
     aux = np.zeros((U.shape[0], NAUX))
     aux[:, :6] = w
@@ -377,8 +414,13 @@ def _lqr(X, R, pl, Kp, Kt, A_pinv, feedforward):
         uf += pl.m[:, None] * R[:, R_ACC]
         um += pl.inertia * R[:, R_ATT_ACC]
     uf[:, 2] -= pl.m * pl.g
-    Rot = quat_to_rotation(X[:, QUAT])
-    w = np.concatenate((np.einsum("bji,bj->bi", Rot, uf), um), axis=1)   # [R^T U_F; U_M]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation_entries(X[:, QUAT])
+    w = np.empty((B, 6))                                     # [R^T U_F; U_M]
+    f0, f1, f2 = uf[:, 0], uf[:, 1], uf[:, 2]
+    w[:, 0] = r00 * f0 + r10 * f1 + r20 * f2
+    w[:, 1] = r01 * f0 + r11 * f1 + r21 * f2
+    w[:, 2] = r02 * f0 + r12 * f1 + r22 * f2
+    w[:, 3:] = um
     U, flags = allocate_tilt(w, A_pinv, pl)
     return U, w, flags
 
@@ -391,7 +433,7 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, pl: Plant
     nl, nv = N[:, 0::2], N[:, 1::2]
     n = np.sqrt(np.sqrt(nl * nl + nv * nv))
     a = np.arctan2(nl, nv)
-    nmax, amax = pl.nmax[:, None], pl.tilt_max[:, None]
+    nmax, amax = pl.nmax4, pl.tilt_max4
     flags = (np.where(w[:, 2] >= 0.0, FLAG_NO_THRUST, 0)
              | np.where((n > nmax).any(axis=1), FLAG_ROTOR_LIMIT, 0)
              | np.where(((a > amax) | (a < -amax)).any(axis=1), FLAG_TILT_LIMIT, 0))
@@ -440,7 +482,8 @@ def smc_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, C: SMCParam
     """Backstepping SMC (``rotorlab.control.smc.smc_control``) for a batch: the command
     ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[S_phi, S_theta, S_psi, S_x, S_y, S_z, V,
     flags]``."""
-    U, flags, S, V = _smc(np.atleast_2d(X), np.atleast_2d(R), _as_plant(P), C)
+    X = np.atleast_2d(X)
+    U, flags, S, V = _smc(X, np.atleast_2d(R), _as_plant(P, X.shape[0]), C)
     aux = np.empty((U.shape[0], NAUX))
     aux[:, :6] = S
     aux[:, 6] = V
@@ -502,12 +545,14 @@ def _smc(X, R, pl, C):
 
 def mix_conventional(wrench: np.ndarray, M_inv: np.ndarray, pl: Plant
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Rotor speeds from ``[T, Mx, My, Mz]`` ``(B, 4)`` by the inverse mixer; tilts zero."""
+    """Rotor speeds from ``[T, Mx, My, Mz]`` ``(B, 4)`` by the inverse mixer, ``n^2`` floored
+    at 0 and ``n`` clipped to the limit; tilts zero. Returns the command and the flags."""
     n2 = _matvec(np.asarray(M_inv), wrench)
-    nmax = pl.nmax[:, None]
+    nmax = pl.nmax4
     n = np.sqrt(np.maximum(n2, 0.0))
     flags = (np.where(wrench[:, 0] <= 0.0, FLAG_NO_THRUST, 0)
-             | np.where(((n2 < 0.0) | (n > nmax)).any(axis=1), FLAG_ROTOR_LIMIT, 0))
+             | np.where((n2 < 0.0).any(axis=1), FLAG_ROTOR_FLOOR, 0)
+             | np.where((n > nmax).any(axis=1), FLAG_ROTOR_LIMIT, 0))
     U = np.zeros((wrench.shape[0], NU))
     U[:, CMD_ROTOR] = np.minimum(n, nmax)
     return U, flags
@@ -545,9 +590,7 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
     stop)."""
     X = np.array(np.atleast_2d(X0), dtype=np.float64)
     B = X.shape[0]
-    pl = Plant(P)
-    if pl.batched and pl.P.shape[0] != B:
-        raise ValueError("P has a different number of rows than X0")
+    pl = Plant(P, B)
     R = np.asarray(R, dtype=np.float64)
     R_batched = R.ndim == 2
     R = np.atleast_2d(R)
@@ -560,7 +603,7 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
     idx = np.arange(B)                         # rows still running
     summ = np.zeros((B, NSUM))
     flags_acc = np.zeros(B, dtype=np.int64)
-    nmax_fail = pl.nmax[:, None] * (1.0 + 1e-6)
+    nmax_fail = pl.nmax4 * (1.0 + 1e-6)
 
     def stop(rows_local, status, k):
         """Record the vehicles ``rows_local`` (of the running set) as stopped after ``k``
@@ -577,9 +620,8 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
         idx, X, summ, flags_acc = idx[keep], X[keep], summ[keep], flags_acc[keep]
         if R_batched:
             R, qref = R[keep], qref[keep]
-        if pl.batched:
-            pl = pl.take(keep)
-            nmax_fail = nmax_fail[keep]
+        pl = pl.take(keep)
+        nmax_fail = nmax_fail[keep]
         extra = [(e[keep] if b else e, b) for e, b in extra]
         return keep
 

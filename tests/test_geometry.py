@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 from rotorlab import geometry, params
+from rotorlab import layout as L
 from rotorlab.control import allocation
+from rotorlab.frames import euler_to_rotation
 
 RNG_SEED = 20240611
 
@@ -215,7 +217,6 @@ def test_computed_effectiveness_agrees_with_eq8_terms(p2):
                                    rtol=1e-12, atol=1e-14)
         # and the world-frame force of eq. 8a-c is E_R_B times the computed body force
         phi, theta, psi = rng.uniform(-1.0, 1.0, 3)
-        from rotorlab.frames import euler_to_rotation
         np.testing.assert_allclose(euler_to_rotation(phi, theta, psi) @ w[:3],
                                    eq8_world_force(n, a, phi, theta, psi, v.k_f),
                                    rtol=1e-12, atol=1e-12)
@@ -233,6 +234,12 @@ def test_printed_eq12_disagrees_with_eq8(p2):
 # ------------------------------------------------------------------ allocation
 
 
+def allocate(w, Ap, P, u):
+    """``allocate_tilt`` within the vehicle's own limits."""
+    return allocation.allocate_tilt(np.asarray(w, float), Ap, P[L.P_NMAX], P[L.P_TILT_MAX],
+                                    u)
+
+
 def _feasible_wrenches(v, rng, count):
     mg = v.mass * v.g
     for _ in range(count):
@@ -247,7 +254,7 @@ def test_allocation_round_trip_reproduces_feasible_wrench(p2):
     u = np.zeros(8)
     rng = np.random.default_rng(RNG_SEED + 4)
     for w in _feasible_wrenches(v, rng, 50):
-        flags = allocation.allocate_tilt(w, Ap, P, u)
+        flags = allocate(w, Ap, P, u)
         assert flags == 0
         n, a = u[:4], u[4:]
         assert np.all(n > 0) and np.all(np.abs(a) < v.tilt_max)
@@ -264,7 +271,7 @@ def test_allocation_rotor_speed_fourth_power_is_sum_of_squares_eq15(p2):
     u = np.zeros(8)
     rng = np.random.default_rng(RNG_SEED + 5)
     for w in _feasible_wrenches(v, rng, 20):
-        allocation.allocate_tilt(w, Ap, P, u)
+        allocate(w, Ap, P, u)
         N = Ap @ w
         Nl, Nv = N[0::2], N[1::2]
         np.testing.assert_allclose(u[:4] ** 4, Nl ** 2 + Nv ** 2, rtol=1e-12)
@@ -293,7 +300,7 @@ def test_allocation_pinv_is_a_right_inverse(p2):
 def test_infeasible_wrench_gives_finite_commands_and_flags(p2, w, expected):
     v, P = p2
     u = np.full(8, np.nan)
-    flags = allocation.allocate_tilt(w, allocation.allocation_pinv(P), P, u)
+    flags = allocate(w, allocation.allocation_pinv(P), P, u)
     assert np.all(np.isfinite(u))
     assert np.all(u[:4] >= 0) and np.all(u[:4] <= v.rotor_speed_max)
     assert np.all(np.abs(u[4:]) <= v.tilt_max + 1e-15)
@@ -312,9 +319,9 @@ def test_mix_conventional_round_trip_and_flags(p1):
     M = geometry.conventional_mixer(P)
     u = np.zeros(8)
     cmd = np.array([v.mass * v.g, 0.02, -0.03, 0.005])
-    assert allocation.mix_conventional(*cmd, Minv, P, u) == 0
+    assert allocation.mix_conventional(*cmd, Minv, P[L.P_NMAX], u) == 0
     np.testing.assert_allclose(M @ u[:4] ** 2, cmd, atol=1e-12)
     assert np.all(u[4:] == 0.0)
-    flags = allocation.mix_conventional(-1.0, 5.0, 0.0, 0.0, Minv, P, u)
+    flags = allocation.mix_conventional(-1.0, 5.0, 0.0, 0.0, Minv, P[L.P_NMAX], u)
     assert flags & allocation.FLAG_NO_THRUST and flags & allocation.FLAG_ROTOR_LIMIT
     assert np.all(np.isfinite(u)) and np.all(u[:4] >= 0)

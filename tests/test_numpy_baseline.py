@@ -92,8 +92,9 @@ def test_layout_agrees_with_rotorlab():
     assert (nb.ROTOR.start, nb.TILT.start, nb.TILT_RATE.start) == (L.ROTOR0, L.TILT0,
                                                                    L.TILT_RATE0)
     assert (nb.R_ATT.start, nb.R_ATT_ACC.start) == (L.R_ATT0, L.R_ATT_ACC0)
-    assert (nb.FLAG_NO_THRUST, nb.FLAG_ROTOR_LIMIT, nb.FLAG_TILT_LIMIT) == (
-        alloc.FLAG_NO_THRUST, alloc.FLAG_ROTOR_LIMIT, alloc.FLAG_TILT_LIMIT)
+    assert (nb.FLAG_NO_THRUST, nb.FLAG_ROTOR_LIMIT, nb.FLAG_TILT_LIMIT,
+            nb.FLAG_ROTOR_FLOOR) == (alloc.FLAG_NO_THRUST, alloc.FLAG_ROTOR_LIMIT,
+                                     alloc.FLAG_TILT_LIMIT, alloc.FLAG_ROTOR_FLOOR)
     assert (nb.STATUS_NONFINITE, nb.STATUS_OVERSPEED, nb.STATUS_FLIP) == (
         CL.STATUS_NONFINITE, CL.STATUS_OVERSPEED, CL.STATUS_FLIP)
     assert (nb.NSUM, nb.S_FLAGS, nb.S_SAMPLES) == (CL.NSUM, CL.S_FLAGS, CL.S_SAMPLES)

@@ -42,15 +42,16 @@ def mixer_inverse(P: np.ndarray) -> np.ndarray:
 
 
 @jit
-def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, P: np.ndarray, u: np.ndarray) -> int:
-    """Rotor speeds and tilts for body wrench ``w`` (FRD, N and N m) into command ``u``.
+def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
+                  u: np.ndarray) -> int:
+    """Rotor speeds and tilts for body wrench ``w`` (FRD, N and N m) into command ``u``,
+    within the rotor speed limit ``nmax`` (rad/s) and tilt limit ``amax`` (rad).
 
     Returns the flags (``FLAG_*``); the commands are always finite.
     """
     flags = 0
     if w[2] >= 0.0:
         flags |= FLAG_NO_THRUST
-    nmax, amax = P[L.P_NMAX], P[L.P_TILT_MAX]
     for i in range(4):
         nl = 0.0
         nv = 0.0
@@ -75,12 +76,12 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, P: np.ndarray, u: np.ndarra
 
 @jit
 def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.ndarray,
-                     P: np.ndarray, u: np.ndarray) -> int:
-    """Rotor speeds for total thrust (N) and FRD moments (N m), tilts zero; returns flags."""
+                     nmax: float, u: np.ndarray) -> int:
+    """Rotor speeds (at most ``nmax``, rad/s) for total thrust (N) and FRD moments (N m),
+    tilts zero; returns flags."""
     flags = 0
     if thrust <= 0.0:
         flags |= FLAG_NO_THRUST
-    nmax = P[L.P_NMAX]
     for i in range(4):
         n2 = M_inv[i, 0] * thrust + M_inv[i, 1] * mx + M_inv[i, 2] * my + M_inv[i, 3] * mz
         if n2 < 0.0:

@@ -25,7 +25,7 @@ def hover_trim(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
     R = euler_to_rotation(phi, theta, psi)
     w = np.concatenate([R.T @ np.array([0.0, 0.0, -P[L.P_MASS] * P[L.P_G]]), np.zeros(3)])
     u = np.zeros(L.NU)
-    flags = allocate_tilt(w, allocation_pinv(P), P, u)
+    flags = allocate_tilt(w, allocation_pinv(P), P[L.P_NMAX], P[L.P_TILT_MAX], u)
     return {"attitude_deg": [math.degrees(a) for a in (phi, theta, psi)],
             "rotor_speed_rad_s": u[:4].tolist(), "tilt_rad": u[4:].tolist(),
             "flags": [n for b, n in FLAG_NAMES.items() if flags & b]}

@@ -27,6 +27,7 @@ from .._jit import jit
 from ..frames import quat_to_rotation
 from ..models.dynamics import attitude_state
 from .allocation import allocate_tilt, allocation_pinv
+from .common import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
 
 C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
 
@@ -85,10 +86,10 @@ class LQRConfig:
                          np.diag(self.r_attitude))
         return Kp, Kt
 
-    def pack(self, P: np.ndarray, nc: int) -> np.ndarray:
-        """Controller vector for vehicle parameters ``P``."""
+    def pack(self, P: np.ndarray) -> np.ndarray:
+        """Controller vector designed for vehicle parameters ``P``."""
         Kp, Kt = self.gains(P[L.P_MASS], P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ])
-        C = np.zeros(nc)
+        C = new_vector(P)
         C[C_KPOS:C_KPOS + 18] = Kp.ravel()
         C[C_KATT:C_KATT + 18] = Kt.ravel()
         C[C_APINV:C_APINV + 48] = allocation_pinv(P).ravel()
@@ -111,7 +112,7 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
                 aux: np.ndarray) -> None:
     """LQR + allocation: command ``u``; ``aux = [Fx, Fy, Fz, Mx, My, Mz, flags, 0]`` (body
     wrench demanded, FRD)."""
-    m = P[L.P_MASS]
+    m = C[CM_MASS]
     ff = C[C_FF] != 0.0
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
     ep = np.empty(6)
@@ -128,7 +129,7 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
         et[2 * k + 1] = rates[k] - r[L.R_ATT_RATE0 + k]
     uf = np.zeros(3)
     um = np.zeros(3)
-    inertia = (P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ])
+    inertia = (C[CM_IXX], C[CM_IYY], C[CM_IZZ])
     for i in range(3):
         for j in range(6):
             uf[i] -= C[C_KPOS + 6 * i + j] * ep[j]
@@ -136,13 +137,14 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
         if ff:
             uf[i] += m * r[L.R_ACC0 + i]
             um[i] += inertia[i] * r[L.R_ATT_ACC0 + i]
-    uf[2] -= m * P[L.P_G]
+    uf[2] -= m * C[CM_G]
     R = quat_to_rotation(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
     w = np.empty(6)
     for i in range(3):
         w[i] = R[0, i] * uf[0] + R[1, i] * uf[1] + R[2, i] * uf[2]
         w[3 + i] = um[i]
-    flags = allocate_tilt(w, C[C_APINV:C_APINV + 48].reshape((8, 6)), P, u)
+    flags = allocate_tilt(w, C[C_APINV:C_APINV + 48].reshape((8, 6)), C[CM_NMAX],
+                          C[CM_TILT_MAX], u)
     aux[0:6] = w
     aux[6] = flags
     aux[7] = 0.0

@@ -39,6 +39,7 @@ from .. import layout as L
 from .._jit import jit
 from ..models.dynamics import attitude_state
 from .allocation import mix_conventional, mixer_inverse
+from .common import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, new_vector
 
 # controller parameter vector (shared length NC with every controller)
 C_MODE, C_ATT, C_ALT, C_XY, C_EPS, C_MAX_TILT, C_MINV = 0, 1, 4, 7, 10, 11, 12
@@ -73,9 +74,9 @@ class SMCConfig:
     boundary_layer: float = 0.0
     max_tilt: float = math.radians(30.0)
 
-    def pack(self, P: np.ndarray, nc: int) -> np.ndarray:
-        """Controller vector for vehicle parameters ``P``."""
-        C = np.zeros(nc)
+    def pack(self, P: np.ndarray) -> np.ndarray:
+        """Controller vector designed for vehicle parameters ``P``."""
+        C = new_vector(P)
         C[C_MODE] = SMC_MODES[self.mode]
         for off, g in ((C_ATT, self.attitude), (C_ALT, self.altitude), (C_XY, self.xy)):
             C[off:off + 3] = (g.k, g.q, g.alpha)
@@ -110,8 +111,8 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
                 aux: np.ndarray) -> None:
     """Backstepping SMC: command ``u`` and ``aux = [S_phi, S_theta, S_psi, S_x, S_y, S_z,
     V, flags]`` for state ``x`` and reference ``r``."""
-    m, g = P[L.P_MASS], P[L.P_G]
-    ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
+    m, g = C[CM_MASS], C[CM_G]
+    ixx, iyy, izz = C[CM_IXX], C[CM_IYY], C[CM_IZZ]
     eps = C[C_EPS]
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
 
@@ -158,7 +159,8 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
     mx = ixx * aphi - dtheta * dpsi * (iyy - izz)
     my = iyy * ath - dphi * dpsi * (izz - ixx)
     mz = izz * aps - dphi * dtheta * (ixx - iyy)
-    flags = mix_conventional(thrust, mx, my, mz, C[C_MINV:C_MINV + 16].reshape((4, 4)), P, u)
+    flags = mix_conventional(thrust, mx, my, mz, C[C_MINV:C_MINV + 16].reshape((4, 4)),
+                             C[CM_NMAX], u)
     aux[0], aux[1], aux[2] = sphi_, sth_, sps
     aux[3], aux[4], aux[5] = sx, sy, sz
     aux[6] = v_total

@@ -14,6 +14,7 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit
 from ..control.allocation import FLAG_ROTOR_LIMIT
+from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
 from ..control.lqr import lqr_control
 from ..control.smc import smc_control
 from ..references import reference
@@ -21,8 +22,6 @@ from .integrate import rk4_step
 
 CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = 0, 1, 2
 CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQR}
-NC = 96
-"""Length of every controller parameter vector."""
 
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
 

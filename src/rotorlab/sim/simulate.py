@@ -14,7 +14,7 @@ from .. import layout as L
 from ..frames import quat_to_euler
 from ..references import REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
-from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS, NC, NLIM,
+from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS, NLIM,
                           NSUM, run_segment)
 
 
@@ -127,7 +127,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     sc = scenario
     P = sc.params
     kind = CONTROLLER_KINDS[sc.controller_kind]
-    C = sc.controller.pack(P, NC)
+    C = sc.controller.pack(P)
     ref_kind = REFERENCE_KINDS[sc.reference_kind]
     n_steps = sc.n_steps
     cap = n_steps // sc.sample_every + 2

@@ -1,0 +1,183 @@
+"""Batched simulation: many vehicles at once, each with its own initial state, plant
+parameters and reference, in parallel threads, through the same compiled closed loop as a
+single run (``closed_loop.run_batch`` calls ``run_closed_loop`` per vehicle).
+
+Memory stays bounded with ``record="summary"``: only the final states and the running
+summary (``closed_loop.S_*``) are kept. ``record="full"`` keeps every ``sample_every``-th
+step of every vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import layout as L
+from ..references import NRP, REFERENCE_KINDS
+from ..scenarios.scenario import Scenario
+from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS, NLIM, NSUM,
+                          S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES, run_batch)
+from .simulate import _STATUS_CODES, Status
+
+
+@dataclass
+class BatchResult:
+    """Outcome of a batch.
+
+    Attributes:
+        final_state: ``(B, NX)`` state of each vehicle at its last step.
+        status: ``(B,)`` :class:`Status` codes (0 ok; see ``closed_loop.STATUS_*``).
+        steps: ``(B,)`` plant steps each vehicle took.
+        summary: ``(B, NSUM)`` running summary, sampled at every controller update.
+        t: sample times, s, when recorded; ``x``, ``u``, ``r``, ``aux``: ``(B, n, ...)``
+            recordings or ``None`` with ``record="summary"``.
+        n_recorded: ``(B,)`` samples recorded per vehicle (fewer after a failure).
+    """
+
+    final_state: np.ndarray
+    status: np.ndarray
+    steps: np.ndarray
+    summary: np.ndarray
+    t: np.ndarray | None = None
+    x: np.ndarray | None = None
+    u: np.ndarray | None = None
+    r: np.ndarray | None = None
+    aux: np.ndarray | None = None
+    n_recorded: np.ndarray | None = None
+
+    @property
+    def ok(self) -> np.ndarray:
+        """``(B,)`` True where the run completed."""
+        return self.status == 0
+
+    def statuses(self) -> list[Status]:
+        """Status of each vehicle."""
+        return [_STATUS_CODES[int(s)] for s in self.status]
+
+    @property
+    def position_rmse(self) -> np.ndarray:
+        """``(B,)`` RMS position error over the whole run, m."""
+        return np.sqrt(self.summary[:, S_POS_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+
+    @property
+    def position_error_max(self) -> np.ndarray:
+        """``(B,)`` largest position error, m."""
+        return self.summary[:, S_POS_MAX]
+
+    @property
+    def attitude_rmse(self) -> np.ndarray:
+        """``(B,)`` RMS attitude error angle, rad."""
+        return np.sqrt(self.summary[:, S_ATT_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+
+
+def _rows(a: np.ndarray | None, default: np.ndarray, n: int, width: int,
+          name: str) -> np.ndarray:
+    if a is None:
+        return np.tile(default, (n, 1))
+    a = np.asarray(a, dtype=np.float64)
+    if a.ndim == 1:
+        a = np.tile(a, (n, 1))
+    if a.shape != (n, width):
+        raise ValueError(f"{name} must have shape ({n}, {width}), got {a.shape}")
+    return np.ascontiguousarray(a)
+
+
+def simulate_batch(scenario: Scenario, n: int | None = None, *,
+                   x0: np.ndarray | None = None, params: np.ndarray | None = None,
+                   references: np.ndarray | None = None, redesign: bool = False,
+                   record: str = "summary", sample_every: int | None = None) -> BatchResult:
+    """Simulate a batch of vehicles of one scenario.
+
+    Args:
+        scenario: controller, reference kind, step, duration and defaults.
+        n: batch size (else taken from the first per-vehicle array given).
+        x0: ``(B, NX)`` initial states (default: the scenario's).
+        params: ``(B, NP)`` packed plant parameters (default: the scenario's vehicle), e.g.
+            from :func:`perturbed_params`.
+        references: ``(B, NRP)`` reference vectors (default: the scenario's).
+        redesign: design each vehicle's controller for its own parameters; by default every
+            vehicle flies the controller designed for the scenario's nominal vehicle.
+        record: ``"summary"`` (final states and summary only) or ``"full"``.
+        sample_every: plant steps per recorded sample with ``record="full"`` (default: the
+            scenario's).
+    """
+    sc = scenario
+    if n is None:
+        for a in (x0, params, references):
+            if a is not None and np.ndim(a) == 2:
+                n = len(a)
+                break
+        else:
+            raise ValueError("give n or a per-vehicle array")
+    if record not in ("summary", "full"):
+        raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
+    P0 = sc.params
+    X = _rows(x0, sc.x0, n, L.NX, "x0")
+    P = _rows(params, P0, n, L.NP, "params")
+    R = _rows(references, sc.reference, n, NRP, "references")
+    if redesign:
+        C = np.stack([sc.controller.pack(p) for p in P])
+    else:
+        C = np.tile(sc.controller.pack(P0), (n, 1))
+    n_steps = sc.n_steps
+    every = 0
+    cap = 0
+    if record == "full":
+        every = sample_every or sc.sample_every
+        cap = n_steps // every + 2
+    rec_x = np.zeros((n, cap, L.NX))
+    rec_u = np.zeros((n, cap, L.NU))
+    rec_r = np.zeros((n, cap, L.NR))
+    rec_aux = np.zeros((n, cap, L.NAUX))
+    limits = np.zeros(NLIM)
+    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
+    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
+    summary = np.zeros((n, NSUM))
+    status = np.zeros(n, dtype=np.int64)
+    steps = np.zeros(n, dtype=np.int64)
+    n_rec = np.zeros(n, dtype=np.int64)
+    run_batch(X, P, CONTROLLER_KINDS[sc.controller_kind], C, REFERENCE_KINDS[sc.reference_kind],
+              R, sc.dt, n_steps, sc.control_every, every, limits, rec_x, rec_u, rec_r, rec_aux,
+              summary, status, steps, n_rec)
+    out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
+    if record == "full":
+        m = int(n_rec.max()) if n else 0
+        out.t = np.arange(m) * every * sc.dt
+        out.x, out.u, out.r, out.aux = rec_x[:, :m], rec_u[:, :m], rec_r[:, :m], rec_aux[:, :m]
+        out.n_recorded = n_rec
+    return out
+
+
+def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
+                     mass: float = 0.0, inertia: float = 0.0, arm_length: float = 0.0,
+                     k_f: float = 0.0, k_m: float = 0.0) -> np.ndarray:
+    """``(n, NP)`` plant parameters with each named quantity scaled by ``1 + s u``, ``u``
+    uniform in [-1, 1] drawn from ``rng`` (relative spread ``s``; inertia: all three axes by
+    independent draws)."""
+    P = np.tile(scenario.params, (n, 1))
+
+    def scale(idx: int, s: float) -> None:
+        if s:
+            P[:, idx] *= 1.0 + s * rng.uniform(-1.0, 1.0, n)
+
+    scale(L.P_MASS, mass)
+    for i in (L.P_IXX, L.P_IYY, L.P_IZZ):
+        scale(i, inertia)
+    scale(L.P_ARM, arm_length)
+    scale(L.P_KF, k_f)
+    scale(L.P_KM, k_m)
+    return P
+
+
+def random_targets(scenario: Scenario, n: int, rng: np.random.Generator, *,
+                   position_spread: float = 1.0, attitude_spread: float = 0.0) -> np.ndarray:
+    """``(n, NRP)`` references of the scenario with the target position moved uniformly by up
+    to ``position_spread`` m per axis and the target attitude by up to ``attitude_spread``
+    rad."""
+    R = np.tile(scenario.reference, (n, 1))
+    R[:, 0:3] += rng.uniform(-position_spread, position_spread, (n, 3))
+    if attitude_spread:
+        R[:, 3:6] += rng.uniform(-attitude_spread, attitude_spread, (n, 3))
+    return R

@@ -1,11 +1,17 @@
 """Plain-numpy baseline of rotorlab's closed loops, for benchmarks.
 
 Written the way a competent numpy user would write it: every function works on a batch of
-vehicles at once (arrays of shape ``(B, ...)``, broadcasting and ``einsum``, no Python loop
-over vehicles); the only Python loop is the one over time steps. Nothing here calls
-rotorlab's compiled kernels. rotorlab is imported only by the two ``*_setup`` helpers, to get
-the gain matrices and allocation inverses (LQR gains, ``allocation_pinv``, ``mixer_inverse``),
-and by the ``__main__`` benchmark to load the presets.
+vehicles at once (arrays of shape ``(B, ...)``, broadcasting, ``einsum`` and small matrix
+products, no Python loop over vehicles); the only Python loop is the one over time steps.
+Nothing here calls rotorlab's compiled kernels. rotorlab is imported only by the two
+``*_setup`` helpers, to get the gain matrices and allocation inverses (LQR gains,
+``allocation_pinv``, ``mixer_inverse``), and by the ``__main__`` benchmark to load the
+presets.
+
+Ordinary care for speed, nothing exotic: parameters are unpacked once per run; per-rotor
+quantities are contiguous ``(B, 4)`` arrays (one column per rotor) rather than ``(B, 4, 3)``
+vectors, since numpy is several times slower on short inner axes and on broadcast ``(1, 4)``
+operands; sums over the rotors are matrix-vector products; RK4 reuses its buffers.
 
 Same conventions and layouts as rotorlab (world NED, body FRD, SI units; state, command,
 parameter and reference layouts of ``rotorlab.layout``, repeated below so that this file
@@ -20,7 +26,13 @@ pseudo-inverse allocation controller of ``control.lqr`` and the backstepping SMC
 Rotor ``i`` sits at ``O_i = Rz(a_i) [l, 0, 0]``; its frame is ``B_R_Ri = Rz(a_i) Rx(alpha_i)``;
 thrust ``B_R_Ri [0, 0, -k_f n_i^2]``, drag torque ``B_R_Ri [0, 0, s_i k_m n_i^2]``; servo
 reaction ``-J_alpha d2alpha_i/dt2 B_R_Ri e_x``; gyroscopic torque
-``J_p s_i n_i (omega + dalpha_i/dt B_R_Ri e_x) x B_R_Ri e_z``.
+``J_p s_i n_i (omega + dalpha_i/dt B_R_Ri e_x) x B_R_Ri e_z``, summed as
+``omega x H + sum_i J_p s_i n_i dalpha_i/dt e_x,i x e_z,i`` with the rotors' total angular
+momentum ``H = sum_i J_p s_i n_i e_z,i``.
+
+The controllers read mass, g, inertia and limits from their own design model (``design``,
+default the plant's parameters), as rotorlab's controllers read them from their parameter
+vector, so a batch of perturbed plants can fly one nominal controller.
 
 Run ``python benchmarks/numpy_baseline.py`` for the speed figures.
 """
@@ -136,7 +148,6 @@ class Plant:
         c = P.T  # each c[k] has shape (Bp,)
         self.m, self.g = c[P_MASS], c[P_G]
         self.inertia = P[:, P_IXX:P_IZZ + 1]                   # (Bp, 3)
-        self.nmax, self.tilt_max = c[P_NMAX], c[P_TILT_MAX]
         o = opts[0]
         self.small_angle = o[0] != 0.0
         self.rigid_coupling = o[1] != 0.0
@@ -181,7 +192,11 @@ def _as_plant(P: Any, batch: int | None = None) -> Plant:
 
 def _actuators(X: np.ndarray, U: np.ndarray, pl: Plant, dX: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray]:
-    """Rotor and servo slots of ``dX``; returns the servos' tilt rates and accelerations."""
+    """Rotor and servo slots of ``dX``; returns the servos' tilt rates and accelerations
+    (``None`` for ideal servos)."""
+    if pl.rotor_model == ROTOR_IDEAL and pl.servo_model == SERVO_IDEAL:
+        dX[:, ROTOR.start:] = 0.0
+        return None, None
     if pl.rotor_model == ROTOR_FIRST_ORDER:
         dX[:, ROTOR] = (U[:, CMD_ROTOR] - X[:, ROTOR]) / pl.rotor_tau4
     elif pl.rotor_model == ROTOR_DC_MOTOR:
@@ -246,17 +261,22 @@ def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
         ra = pl.ja4 * tilt_acc
         Mx -= ra * ca
         My -= ra * sa
-    if pl.gyroscopic:                     # J_p s n (omega + dalpha/dt e_x) x e_z
-        h = pl.spin_jr4 * n
-        wx, wy, wz = X[:, 10:11], X[:, 11:12], X[:, 12:13]
-        if tilt_rate is not None:
-            wx = wx + tilt_rate * ca
-            wy = wy + tilt_rate * sa
-        Mx += h * (wy * ezz - wz * ezy)
-        My += h * (wz * ezx - wx * ezz)
-        Mz += h * (wx * ezy - wy * ezx)
+    if pl.gyroscopic and tilt_rate is not None:
+        # sum_i J_p s_i n_i (dalpha_i/dt e_x,i) x e_z,i: the tilting part of the gyro term
+        hr = pl.spin_jr4 * n * tilt_rate
+        Mx += hr * (sa * ezz)
+        My -= hr * (ca * ezz)
+        Mz += hr * (ca * ezy - sa * ezx)
     one = _ONES4
-    return (Tx @ one, Ty @ one, Tz @ one), (Mx @ one, My @ one, Mz @ one)
+    F = (Tx @ one, Ty @ one, Tz @ one)
+    M = (Mx @ one, My @ one, Mz @ one)
+    if pl.gyroscopic:
+        # sum_i J_p s_i n_i omega x e_z,i = omega x H with H = sum_i J_p s_i n_i e_z,i
+        h = pl.spin_jr4 * n
+        Hx, Hy, Hz = (h * ezx) @ one, (h * ezy) @ one, (h * ezz) @ one
+        p, q, r = X[:, 10], X[:, 11], X[:, 12]
+        M = (M[0] + (q * Hz - r * Hy), M[1] + (r * Hx - p * Hz), M[2] + (p * Hy - q * Hx))
+    return F, M
 
 
 _ONES4 = np.ones(4)
@@ -334,11 +354,21 @@ def rk4_step(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant, dt: float) -> 
     pl = _as_plant(P, X.shape[0])
     U = np.broadcast_to(np.asarray(U, dtype=np.float64), (X.shape[0], NU))
     h = 0.5 * dt
+    tmp = np.empty_like(X)
     k1 = _derivative(X, U, pl)
-    k2 = _derivative(X + h * k1, U, pl)
-    k3 = _derivative(X + h * k2, U, pl)
-    k4 = _derivative(X + dt * k3, U, pl)
-    Xn = X + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    np.multiply(k1, h, out=tmp)
+    k2 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    np.multiply(k2, h, out=tmp)
+    k3 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    np.multiply(k3, dt, out=tmp)
+    k4 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    # k1 + 2 k2 + 2 k3 + k4, in place
+    k2 += k3
+    k2 *= 2.0
+    k2 += k1
+    k2 += k4
+    k2 *= dt / 6.0
+    Xn = np.add(X, k2, out=tmp)
     q = Xn[:, QUAT]
     nrm = np.sqrt(np.einsum("bi,bi->b", q, q))
     Xn[:, QUAT] = q / np.where(nrm > 0.0, nrm, 1.0)[:, None]
@@ -380,24 +410,29 @@ def _matvec(A: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def lqr_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, Kp: np.ndarray,
-                Kt: np.ndarray, A_pinv: np.ndarray, feedforward: bool = False
-                ) -> tuple[np.ndarray, np.ndarray]:
+                Kt: np.ndarray, A_pinv: np.ndarray, feedforward: bool = False,
+                design: np.ndarray | Plant | None = None) -> tuple[np.ndarray, np.ndarray]:
     """LQR + pseudo-inverse allocation (``rotorlab.control.lqr.lqr_control``) for a batch.
 
-    ``X`` ``(B, NX)``; reference ``R`` ``(NR,)`` or ``(B, NR)``; gains ``Kp``, ``Kt``
-    ``(3, 6)`` or ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``. Returns the command
-    ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[Fx, Fy, Fz, Mx, My, Mz, flags, 0]``.
+    ``X`` ``(B, NX)``; reference ``R`` ``(NR,)`` or ``(B, NR)``; ``P`` the plant (its model
+    variant decides what the rate slots hold); gains ``Kp``, ``Kt`` ``(3, 6)`` or
+    ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``; ``design`` the packed parameters of
+    the vehicle the controller was designed for (mass, g, inertia and limits are read from it;
+    default: ``P``). Returns the command ``(B, NU)`` and ``aux`` ``(B, NAUX)`` =
+    ``[Fx, Fy, Fz, Mx, My, Mz, flags, 0]``.
     """
     X = np.atleast_2d(X)
-    U, w, flags = _lqr(X, np.atleast_2d(R), _as_plant(P, X.shape[0]), Kp, Kt, A_pinv,
-                       feedforward)
+    pl = _as_plant(P, X.shape[0])
+    dz = pl if design is None else _as_plant(design, X.shape[0])
+    U, w, flags = _lqr(X, np.atleast_2d(R), pl, dz, Kp, Kt, A_pinv, feedforward)
     aux = np.zeros((U.shape[0], NAUX))
     aux[:, :6] = w
     aux[:, 6] = flags
     return U, aux
 
 
-def _lqr(X, R, pl, Kp, Kt, A_pinv, feedforward):
+def _lqr(X, R, pl, dz, Kp, Kt, A_pinv, feedforward):
+    """``pl``: the plant (model variant); ``dz``: the controller's design model."""
     att, rates = attitude_state(X, pl)
     B = X.shape[0]
     ep = np.empty((B, 6))
@@ -411,9 +446,9 @@ def _lqr(X, R, pl, Kp, Kt, A_pinv, feedforward):
     uf = -_matvec(Kp, ep)
     um = -_matvec(Kt, et)
     if feedforward:
-        uf += pl.m[:, None] * R[:, R_ACC]
-        um += pl.inertia * R[:, R_ATT_ACC]
-    uf[:, 2] -= pl.m * pl.g
+        uf += dz.m[:, None] * R[:, R_ACC]
+        um += dz.inertia * R[:, R_ATT_ACC]
+    uf[:, 2] -= dz.m * dz.g
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation_entries(X[:, QUAT])
     w = np.empty((B, 6))                                     # [R^T U_F; U_M]
     f0, f1, f2 = uf[:, 0], uf[:, 1], uf[:, 2]
@@ -421,11 +456,11 @@ def _lqr(X, R, pl, Kp, Kt, A_pinv, feedforward):
     w[:, 1] = r01 * f0 + r11 * f1 + r21 * f2
     w[:, 2] = r02 * f0 + r12 * f1 + r22 * f2
     w[:, 3:] = um
-    U, flags = allocate_tilt(w, A_pinv, pl)
+    U, flags = allocate_tilt(w, A_pinv, dz)
     return U, w, flags
 
 
-def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, pl: Plant
+def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, dz: Plant
                   ) -> tuple[np.ndarray, np.ndarray]:
     """``N = A^+ w``; ``n_i = (N_l^2 + N_v^2)^(1/4)``, ``alpha_i = atan2(N_l, N_v)``, clipped.
     Returns the command ``(B, NU)`` and the flags ``(B,)`` (int)."""
@@ -433,7 +468,7 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, pl: Plant
     nl, nv = N[:, 0::2], N[:, 1::2]
     n = np.sqrt(np.sqrt(nl * nl + nv * nv))
     a = np.arctan2(nl, nv)
-    nmax, amax = pl.nmax4, pl.tilt_max4
+    nmax, amax = dz.nmax4, dz.tilt_max4
     flags = (np.where(w[:, 2] >= 0.0, FLAG_NO_THRUST, 0)
              | np.where((n > nmax).any(axis=1), FLAG_ROTOR_LIMIT, 0)
              | np.where(((a > amax) | (a < -amax)).any(axis=1), FLAG_TILT_LIMIT, 0))
@@ -477,13 +512,15 @@ def _sliding_axis(x, dx, xd, dxd, ddxd, gains, eps, wrap):
     return a, s, 0.5 * z1 * z1 + 0.5 * s * s
 
 
-def smc_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, C: SMCParams
-                ) -> tuple[np.ndarray, np.ndarray]:
+def smc_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, C: SMCParams,
+                design: np.ndarray | Plant | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Backstepping SMC (``rotorlab.control.smc.smc_control``) for a batch: the command
     ``(B, NU)`` and ``aux`` ``(B, NAUX)`` = ``[S_phi, S_theta, S_psi, S_x, S_y, S_z, V,
-    flags]``."""
+    flags]``. ``design``: as in :func:`lqr_control`."""
     X = np.atleast_2d(X)
-    U, flags, S, V = _smc(X, np.atleast_2d(R), _as_plant(P, X.shape[0]), C)
+    pl = _as_plant(P, X.shape[0])
+    dz = pl if design is None else _as_plant(design, X.shape[0])
+    U, flags, S, V = _smc(X, np.atleast_2d(R), pl, dz, C)
     aux = np.empty((U.shape[0], NAUX))
     aux[:, :6] = S
     aux[:, 6] = V
@@ -491,10 +528,11 @@ def smc_control(X: np.ndarray, R: np.ndarray, P: np.ndarray | Plant, C: SMCParam
     return U, aux
 
 
-def _smc(X, R, pl, C):
+def _smc(X, R, pl, dz, C):
+    """``pl``: the plant (model variant); ``dz``: the controller's design model."""
     B = X.shape[0]
-    m, g = pl.m, pl.g
-    ixx, iyy, izz = pl.inertia[:, 0], pl.inertia[:, 1], pl.inertia[:, 2]
+    m, g = dz.m, dz.g
+    ixx, iyy, izz = dz.inertia[:, 0], dz.inertia[:, 1], dz.inertia[:, 2]
     eps = float(C.boundary_layer)
     att, rates = attitude_state(X, pl)
     zero = np.zeros(B)
@@ -537,18 +575,18 @@ def _smc(X, R, pl, C):
                        ixx * aphi - dtheta * dpsi * (iyy - izz),
                        iyy * ath - dphi * dpsi * (izz - ixx),
                        izz * aps - dphi * dtheta * (ixx - iyy)), axis=-1)
-    U, flags = mix_conventional(wrench, C.M_inv, pl)
+    U, flags = mix_conventional(wrench, C.M_inv, dz)
     S = np.stack((sphi, sth, sps, np.broadcast_to(sx, (B,)), np.broadcast_to(sy, (B,)), sz),
                  axis=-1)
     return U, flags, S, v_total
 
 
-def mix_conventional(wrench: np.ndarray, M_inv: np.ndarray, pl: Plant
+def mix_conventional(wrench: np.ndarray, M_inv: np.ndarray, dz: Plant
                      ) -> tuple[np.ndarray, np.ndarray]:
     """Rotor speeds from ``[T, Mx, My, Mz]`` ``(B, 4)`` by the inverse mixer, ``n^2`` floored
     at 0 and ``n`` clipped to the limit; tilts zero. Returns the command and the flags."""
     n2 = _matvec(np.asarray(M_inv), wrench)
-    nmax = pl.nmax4
+    nmax = dz.nmax4
     n = np.sqrt(np.maximum(n2, 0.0))
     flags = (np.where(wrench[:, 0] <= 0.0, FLAG_NO_THRUST, 0)
              | np.where((n2 < 0.0).any(axis=1), FLAG_ROTOR_FLOOR, 0)
@@ -584,13 +622,14 @@ def setpoint_reference(pos_ref: np.ndarray, att_ref: np.ndarray) -> np.ndarray:
     return R
 
 
-def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails):
-    """Shared time loop. ``control(X, R, pl, extra) -> (U, flags)``; ``per_vehicle`` lists
+def _run(X0, P, design, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails):
+    """Shared time loop. ``control(X, R, pl, dz, extra) -> (U, flags)``; ``per_vehicle`` lists
     the extra arrays with a leading batch axis (compressed with the batch when vehicles
     stop)."""
     X = np.array(np.atleast_2d(X0), dtype=np.float64)
     B = X.shape[0]
     pl = Plant(P, B)
+    dz = pl if design is None else Plant(design, B)
     R = np.asarray(R, dtype=np.float64)
     R_batched = R.ndim == 2
     R = np.atleast_2d(R)
@@ -608,7 +647,7 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
     def stop(rows_local, status, k):
         """Record the vehicles ``rows_local`` (of the running set) as stopped after ``k``
         steps and drop them from the running arrays; returns the keep mask."""
-        nonlocal X, R, qref, idx, summ, flags_acc, pl, extra, nmax_fail
+        nonlocal X, R, qref, idx, summ, flags_acc, pl, dz, extra, nmax_fail
         g = idx[rows_local]
         out_x[g] = X[rows_local]
         summ[rows_local, S_FLAGS] = flags_acc[rows_local]
@@ -620,7 +659,9 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
         idx, X, summ, flags_acc = idx[keep], X[keep], summ[keep], flags_acc[keep]
         if R_batched:
             R, qref = R[keep], qref[keep]
+        dz = dz.take(keep) if dz is not pl else None
         pl = pl.take(keep)
+        dz = pl if dz is None else dz
         nmax_fail = nmax_fail[keep]
         extra = [(e[keep] if b else e, b) for e, b in extra]
         return keep
@@ -629,7 +670,7 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
         for k in range(n_steps):
             if idx.size == 0:
                 break
-            U, flags = control(X, R, pl, [e for e, _ in extra])
+            U, flags = control(X, R, pl, dz, [e for e, _ in extra])
             apply_command(X, U, pl)
             # summary, sampled after the command is applied
             e2 = np.einsum("bi,bi->b", X[:, POS] - R[:, R_POS], X[:, POS] - R[:, R_POS])
@@ -653,14 +694,16 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
                         break
             X = rk4_step(X, U, pl, dt)
             # failure checks
-            status = np.zeros(X.shape[0], dtype=np.int64)
             qx, qy = X[:, 7], X[:, 8]
-            status[1.0 - 2.0 * (qx * qx + qy * qy) < flip_cos] = STATUS_FLIP
-            status[(X[:, ROTOR] > nmax_fail).any(axis=1)] = STATUS_OVERSPEED
-            status[~np.isfinite(X).all(axis=1)] = STATUS_NONFINITE
-            failed = np.flatnonzero(status)
-            if failed.size:
-                stop(failed, status, k + 1)
+            flip = 1.0 - 2.0 * (qx * qx + qy * qy) < flip_cos
+            over = X[:, ROTOR] > nmax_fail
+            finite = np.isfinite(X)
+            if flip.any() or over.any() or not finite.all():
+                status = np.zeros(X.shape[0], dtype=np.int64)
+                status[flip] = STATUS_FLIP
+                status[over.any(axis=1)] = STATUS_OVERSPEED
+                status[~finite.all(axis=1)] = STATUS_NONFINITE
+                stop(np.flatnonzero(status), status, k + 1)
     summ[:, S_FLAGS] = flags_acc
     out_x[idx] = X
     out_sum[idx] = summ
@@ -670,7 +713,8 @@ def _run(X0, P, R, control, per_vehicle, dt, n_steps, flip_cos, overspeed_fails)
 def simulate_tilt_lqr(X0: np.ndarray, P: np.ndarray, Kp: np.ndarray, Kt: np.ndarray,
                       A_pinv: np.ndarray, pos_ref: np.ndarray, att_ref: np.ndarray,
                       dt: float = 1e-3, n_steps: int = 1000, *, feedforward: bool = False,
-                      flip_cos: float = -2.0, overspeed_fails: bool = False) -> SimResult:
+                      flip_cos: float = -2.0, overspeed_fails: bool = False,
+                      design: np.ndarray | None = None) -> SimResult:
     """Tilt-rotor LQR closed loop of a batch, setpoint reference, controller every step.
 
     ``X0`` ``(B, NX)``; ``P`` ``(NP,)`` or ``(B, NP)``; ``Kp``, ``Kt`` ``(3, 6)`` or
@@ -678,15 +722,18 @@ def simulate_tilt_lqr(X0: np.ndarray, P: np.ndarray, Kp: np.ndarray, Kt: np.ndar
     ``att_ref`` (rad, ZYX) ``(3,)`` or ``(B, 3)``. A vehicle stops (final state kept) when
     its state is not finite, a rotor exceeds its limit, ``R_33 < flip_cos`` or (with
     ``overspeed_fails``) the allocation clips a rotor, as in rotorlab's closed loop.
+    ``design``: packed parameters ``(NP,)`` or ``(B, NP)`` of the vehicle the controller
+    was designed for (its mass, g, inertia and limits; default ``P``), so that perturbed
+    plants can fly a nominal controller.
     """
     Kp, Kt, A_pinv = (np.asarray(a, dtype=np.float64) for a in (Kp, Kt, A_pinv))
     per_vehicle = [(Kp, Kp.ndim == 3), (Kt, Kt.ndim == 3), (A_pinv, A_pinv.ndim == 3)]
 
-    def control(X, R, pl, extra):
-        U, _, flags = _lqr(X, R, pl, extra[0], extra[1], extra[2], feedforward)
+    def control(X, R, pl, dz, extra):
+        U, _, flags = _lqr(X, R, pl, dz, extra[0], extra[1], extra[2], feedforward)
         return U, flags
 
-    return _run(X0, P, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
+    return _run(X0, P, design, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
                 n_steps, flip_cos, overspeed_fails)
 
 
@@ -696,7 +743,8 @@ def simulate_conventional_smc(X0: np.ndarray, P: np.ndarray, M_inv: np.ndarray,
                               att_gains=(5.0, 1.0, 3.0), alt_gains=(5.0, 1.0, 3.0),
                               xy_gains=(1.0, 0.1, 0.5), boundary_layer: float = 0.0,
                               max_tilt: float = math.radians(30.0), flip_cos: float = -2.0,
-                              overspeed_fails: bool = False) -> SimResult:
+                              overspeed_fails: bool = False,
+                              design: np.ndarray | None = None) -> SimResult:
     """Conventional-quadrotor backstepping SMC closed loop of a batch (``mode`` ``"attitude"``
     or ``"position"``), setpoint reference, controller every step. ``M_inv`` ``(4, 4)`` or
     ``(B, 4, 4)``; gains ``(k, q, alpha)`` ``(3,)`` or ``(B, 3)``; the rest as
@@ -704,12 +752,12 @@ def simulate_conventional_smc(X0: np.ndarray, P: np.ndarray, M_inv: np.ndarray,
     arrs = [np.asarray(a, dtype=np.float64) for a in (M_inv, att_gains, alt_gains, xy_gains)]
     per_vehicle = [(arrs[0], arrs[0].ndim == 3)] + [(a, a.ndim == 2) for a in arrs[1:]]
 
-    def control(X, R, pl, extra):
+    def control(X, R, pl, dz, extra):
         C = SMCParams(extra[0], mode, extra[1], extra[2], extra[3], boundary_layer, max_tilt)
-        U, flags, _, _ = _smc(X, R, pl, C)
+        U, flags, _, _ = _smc(X, R, pl, dz, C)
         return U, flags
 
-    return _run(X0, P, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
+    return _run(X0, P, design, setpoint_reference(pos_ref, att_ref), control, per_vehicle, dt,
                 n_steps, flip_cos, overspeed_fails)
 
 
@@ -756,16 +804,10 @@ def hover_states(P: np.ndarray, B: int, spread: float = 0.0, seed: int = 0) -> n
 
 
 def _bench() -> None:  # pragma: no cover - manual benchmark
+    """Vehicle-steps per second of both closed loops (best of ``repeat`` runs)."""
     import time
 
     from rotorlab.params import ModelOptions, load_preset, pack
-
-    def timed(fn, B, steps):
-        t0 = time.perf_counter()
-        res = fn(B, steps)
-        dt_ = time.perf_counter() - t0
-        ok = int((res.status == 0).sum())
-        return B * steps / dt_, dt_, ok
 
     P2 = pack(load_preset("paper2"), ModelOptions())
     lq = lqr_setup(P2)
@@ -777,16 +819,21 @@ def _bench() -> None:  # pragma: no cover - manual benchmark
                                  lq["A_pinv"], [0.5, -0.5, -1.0], [0.0, 0.0, 0.3], 1e-3, steps)
 
     def smc_run(B, steps):
-        kw = {k: v for k, v in sm.items()}
         return simulate_conventional_smc(hover_states(P1, B, 0.2), P1, pos_ref=[0, 0, -1.0],
-                                         att_ref=[0.0, 0.0, 0.3], dt=1e-3, n_steps=steps, **kw)
+                                         att_ref=[0.0, 0.0, 0.3], dt=1e-3, n_steps=steps, **sm)
 
-    for name, fn in (("tilt-rotor LQR (paper2)", lqr_run), ("conventional SMC (paper1)", smc_run)):
+    for name, fn in (("tilt-rotor LQR (paper2)", lqr_run),
+                     ("conventional SMC (paper1)", smc_run)):
         fn(1, 10)
-        for B, steps in ((1, 2000), (100, 1000), (10000, 200)):
-            rate, el, ok = timed(fn, B, steps)
-            print(f"{name:28s} B={B:6d} steps={steps:5d}: {rate:12.0f} vehicle-steps/s "
-                  f"({el:.2f} s, {ok}/{B} ok)")
+        for B, steps, repeat in ((1, 2000, 3), (100, 1000, 3), (10000, 200, 2)):
+            best = math.inf
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                res = fn(B, steps)
+                best = min(best, time.perf_counter() - t0)
+            ok = int((res.status == 0).sum())
+            print(f"{name:26s} B={B:6d} steps={steps:5d}: {B * steps / best:10.0f} "
+                  f"vehicle-steps/s ({best:.2f} s, {ok}/{B} ok)")
 
 
 if __name__ == "__main__":  # pragma: no cover

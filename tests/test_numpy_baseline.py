@@ -143,6 +143,17 @@ def test_rk4_step_matches_rotorlab(preset, opt):
     np.testing.assert_allclose(got, want, rtol=RTOL, atol=ATOL)
 
 
+def _perturbed(P):
+    """A plant unlike the controller's design model (mass, inertia, limits)."""
+    Q = P.copy()
+    Q[L.P_MASS] *= 1.15
+    Q[L.P_IXX] *= 0.9
+    Q[L.P_IZZ] *= 1.2
+    Q[L.P_NMAX] *= 0.95
+    Q[L.P_TILT_MAX] *= 0.8
+    return Q
+
+
 def _random_refs(rng, B):
     R = np.zeros((B, L.NR))
     R[:, L.R_POS0:L.R_POS0 + 3] = rng.normal(size=(B, 3))
@@ -169,15 +180,18 @@ def _near_hover(rng, B, P, scale):
 @pytest.mark.parametrize("feedforward", [False, True])
 @pytest.mark.parametrize("preset", ["paper2", "paper1"])
 def test_lqr_control_matches_rotorlab(opt, feedforward, preset):
-    P = _P(preset, opt)
+    """The controller reads mass, g, inertia and limits from its design model, not from the
+    plant: the plant here is perturbed."""
+    design = _P(preset, opt)
+    P = _perturbed(design)
     cfg = LQRConfig(feedforward=feedforward)
-    C = cfg.pack(P, CL.NC)
-    s = nb.lqr_setup(P, cfg)
+    C = cfg.pack(design)
+    s = nb.lqr_setup(design, cfg)
     rng = np.random.default_rng(11)
     B = 120
     X = np.concatenate([_near_hover(rng, B // 3, P, sc) for sc in (0.1, 0.4, 1.0)])
     R = _random_refs(rng, B)
-    U, aux = nb.lqr_control(X, R, P, s["Kp"], s["Kt"], s["A_pinv"], feedforward)
+    U, aux = nb.lqr_control(X, R, P, s["Kp"], s["Kt"], s["A_pinv"], feedforward, design)
     U_rl, aux_rl = np.empty((B, L.NU)), np.empty((B, L.NAUX))
     for b in range(B):
         lqr_control(X[b], R[b], P, C, U_rl[b], aux_rl[b])
@@ -190,15 +204,16 @@ def test_lqr_control_matches_rotorlab(opt, feedforward, preset):
 @pytest.mark.parametrize("eps", [0.0, 0.05])
 @pytest.mark.parametrize("opt", ["full", "simplified"])
 def test_smc_control_matches_rotorlab(mode, eps, opt):
-    P = _P("paper1", opt)
+    design = _P("paper1", opt)
+    P = _perturbed(design)
     cfg = SMCConfig(mode=mode, boundary_layer=eps, xy=SMCGains(1.5, 0.2, 0.7))
-    C = cfg.pack(P, CL.NC)
-    params = nb.SMCParams(**nb.smc_setup(P, cfg))
+    C = cfg.pack(design)
+    params = nb.SMCParams(**nb.smc_setup(design, cfg))
     rng = np.random.default_rng(5)
     B = 120
     X = np.concatenate([_near_hover(rng, B // 3, P, sc) for sc in (0.1, 0.4, 1.0)])
     R = _random_refs(rng, B)
-    U, aux = nb.smc_control(X, R, P, params)
+    U, aux = nb.smc_control(X, R, P, params, design)
     U_rl, aux_rl = np.empty((B, L.NU)), np.empty((B, L.NAUX))
     for b in range(B):
         smc_control(X[b], R[b], P, C, U_rl[b], aux_rl[b])
@@ -246,7 +261,7 @@ def _start(P, B, seed, spread):
 def test_lqr_closed_loop_matches_rotorlab(opt):
     P = _P("paper2", opt)
     s = nb.lqr_setup(P)
-    C = LQRConfig().pack(P, CL.NC)
+    C = LQRConfig().pack(P)
     X0 = _start(P, 4, 1, 0.3)
     pos_ref, att_ref = np.array([0.5, -0.3, -1.0]), np.array([0.05, -0.05, 0.4])
     res = nb.simulate_tilt_lqr(X0, P, s["Kp"], s["Kt"], s["A_pinv"], pos_ref, att_ref,
@@ -257,18 +272,22 @@ def test_lqr_closed_loop_matches_rotorlab(opt):
 
 
 def test_lqr_closed_loop_per_vehicle_and_failures():
-    """Per-vehicle parameters, gains and references; some vehicles stop early (overspeed
-    from the allocation, flip limit) and must be frozen where rotorlab stops them."""
+    """Per-vehicle plants, design models, gains and references, the plants unlike the
+    designs; some vehicles stop early (overspeed from the allocation, flip limit) and must
+    be frozen where rotorlab stops them."""
     rng = np.random.default_rng(2)
     B = 6
     base = load_preset("paper2")
-    P = np.array([pack(base.with_values(arm_length=a), ModelOptions())
-                  for a in rng.uniform(0.2, 0.3, B)])
+    design = np.array([pack(base.with_values(arm_length=a), ModelOptions())
+                       for a in rng.uniform(0.2, 0.3, B)])
+    P = design.copy()
+    P[:, L.P_MASS] *= rng.uniform(0.9, 1.1, B)
+    P[:, L.P_IYY] *= rng.uniform(0.9, 1.1, B)
     Kp, Kt, Ap, C = [], [], [], []
     for b in range(B):
-        s = nb.lqr_setup(P[b])
+        s = nb.lqr_setup(design[b])
         Kp.append(s["Kp"]), Kt.append(s["Kt"]), Ap.append(s["A_pinv"])
-        C.append(LQRConfig().pack(P[b], CL.NC))
+        C.append(LQRConfig().pack(design[b]))
     Kp, Kt, Ap, C = map(np.array, (Kp, Kt, Ap, C))
     X0 = _start(P[0], B, 3, 0.2)
     pos_ref = rng.uniform(-0.5, 0.5, (B, 3))
@@ -278,11 +297,29 @@ def test_lqr_closed_loop_per_vehicle_and_failures():
     X0[4, L.QW:L.QZ + 1] = nb.euler_to_quat(np.array([1.2, 0.0, 0.0]))  # beyond flip_cos
     for overspeed in (False, True):
         res = nb.simulate_tilt_lqr(X0, P, Kp, Kt, Ap, pos_ref, att_ref, 1e-3, 150,
-                                   flip_cos=0.5, overspeed_fails=overspeed)
+                                   flip_cos=0.5, overspeed_fails=overspeed, design=design)
         want = _rl_closed_loop(X0, P, CL.CTRL_LQR, C, pos_ref, att_ref, 1e-3, 150, 0.5,
                                overspeed)
         _compare(res, want)
         assert (want[2] != 0).any() and (want[2] == 0).any()
+
+
+def test_smc_closed_loop_nominal_controller_on_perturbed_plants():
+    """One nominal SMC design flying a batch of perturbed plants (Monte Carlo style)."""
+    rng = np.random.default_rng(9)
+    B = 5
+    design = _P("paper1", "full")
+    P = np.tile(design, (B, 1))
+    P[:, L.P_MASS] *= rng.uniform(0.8, 1.2, B)
+    P[:, L.P_IXX] *= rng.uniform(0.8, 1.2, B)
+    cfg = SMCConfig(mode="position", boundary_layer=0.05)
+    X0 = _start(design, B, 6, 0.3)
+    pos_ref, att_ref = np.array([0.3, 0.2, -1.0]), np.array([0.0, 0.0, 0.3])
+    res = nb.simulate_conventional_smc(X0, P, pos_ref=pos_ref, att_ref=att_ref, dt=1e-3,
+                                       n_steps=200, design=design,
+                                       **nb.smc_setup(design, cfg))
+    _compare(res, _rl_closed_loop(X0, P, CL.CTRL_SMC, cfg.pack(design), pos_ref, att_ref,
+                                  1e-3, 200, -2.0, False))
 
 
 @pytest.mark.parametrize("mode,eps,opt", [("attitude", 0.0, "full"),
@@ -292,7 +329,7 @@ def test_lqr_closed_loop_per_vehicle_and_failures():
 def test_smc_closed_loop_matches_rotorlab(mode, eps, opt):
     P = _P("paper1", opt)
     cfg = SMCConfig(mode=mode, boundary_layer=eps)
-    C = cfg.pack(P, CL.NC)
+    C = cfg.pack(P)
     X0 = _start(P, 4, 4, 0.3)
     pos_ref, att_ref = np.array([0.3, 0.2, -1.0]), np.array([0.1, -0.1, 0.3])
     res = nb.simulate_conventional_smc(X0, P, pos_ref=pos_ref, att_ref=att_ref, dt=1e-3,

@@ -27,7 +27,7 @@ from .._jit import jit
 from ..frames import quat_to_rotation
 from ..models.dynamics import attitude_state
 from .allocation import allocate_tilt, allocation_pinv
-from .common import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
+from .common import CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
 
 C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
 
@@ -115,31 +115,30 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
     m = C[CM_MASS]
     ff = C[C_FF] != 0.0
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
-    ep = np.empty(6)
-    et = np.empty(6)
-    att = (phi, theta, psi)
-    rates = (dphi, dtheta, dpsi)
+    s = np.empty(24)  # one scratch: position / attitude errors, U_F, U_M
+    ep, et, uf, um = s[0:6], s[6:12], s[12:15], s[15:18]
     for k in range(3):
         ep[2 * k] = x[L.PX + k] - r[L.R_POS0 + k]
         ep[2 * k + 1] = x[L.VX + k] - r[L.R_VEL0 + k]
-        e = att[k] - r[L.R_ATT0 + k]
-        if k == 2:
-            e = (e + np.pi) % (2.0 * np.pi) - np.pi
-        et[2 * k] = e
-        et[2 * k + 1] = rates[k] - r[L.R_ATT_RATE0 + k]
-    uf = np.zeros(3)
-    um = np.zeros(3)
-    inertia = (C[CM_IXX], C[CM_IYY], C[CM_IZZ])
+    et[0], et[2] = phi - r[L.R_ATT0], theta - r[L.R_ATT0 + 1]
+    et[4] = (psi - r[L.R_ATT0 + 2] + np.pi) % (2.0 * np.pi) - np.pi
+    et[1] = dphi - r[L.R_ATT_RATE0]
+    et[3] = dtheta - r[L.R_ATT_RATE0 + 1]
+    et[5] = dpsi - r[L.R_ATT_RATE0 + 2]
     for i in range(3):
+        a = 0.0
+        b = 0.0
         for j in range(6):
-            uf[i] -= C[C_KPOS + 6 * i + j] * ep[j]
-            um[i] -= C[C_KATT + 6 * i + j] * et[j]
+            a -= C[C_KPOS + 6 * i + j] * ep[j]
+            b -= C[C_KATT + 6 * i + j] * et[j]
         if ff:
-            uf[i] += m * r[L.R_ACC0 + i]
-            um[i] += inertia[i] * r[L.R_ATT_ACC0 + i]
+            a += m * r[L.R_ACC0 + i]
+            b += C[CM_IXX + i] * r[L.R_ATT_ACC0 + i]
+        uf[i] = a
+        um[i] = b
     uf[2] -= m * C[CM_G]
     R = quat_to_rotation(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
-    w = np.empty(6)
+    w = s[18:24]
     for i in range(3):
         w[i] = R[0, i] * uf[0] + R[1, i] * uf[1] + R[2, i] * uf[2]
         w[3 + i] = um[i]

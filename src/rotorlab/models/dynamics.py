@@ -44,7 +44,7 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit
-from ..frames import body_rates_from_euler_rates, quat_to_euler, quat_to_rotation
+from ..frames import body_rates_from_euler_rates, quat_to_euler
 from ..geometry import rotor_wrench
 
 
@@ -91,40 +91,102 @@ def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
 
 
 @jit
-def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, tilt_acc: np.ndarray,
-                tilt_rate: np.ndarray, omega: np.ndarray, out: np.ndarray) -> None:
-    """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]``.
+def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray,
+                    w: np.ndarray) -> None:
+    """Actuator derivatives into ``dx`` and the rotors' action on the body into ``w``.
 
-    ``tilt_acc``/``tilt_rate`` are the servos' angular accelerations and rates (rad/s^2,
-    rad/s); ``omega`` the body rate used by the gyroscopic term (rad/s).
+    ``w[0:3]``: force (FRD, N); ``w[3:6]``: moment without the body-rate part of the
+    gyroscopic term (N m); ``w[6:9]``: ``H = sum_i J_p s_i n_i B_R_Ri e_z`` (N m s), so that the
+    total moment is ``w[3:6] + omega x H``. The split is exact: the gyroscopic torque
+    ``J_p s_i n_i (omega + dalpha_i/dt e_x,i) x e_z,i`` is linear in ``omega``.
     """
-    out[:] = 0.0
+    rotor_model = int(P[L.P_ROTOR_MODEL])
+    servo_model = int(P[L.P_SERVO_MODEL])
     gyro = P[L.P_GYRO] != 0.0
     react = P[L.P_SERVO_REACTION] != 0.0
     jr, ja = P[L.P_JR], P[L.P_JA]
+    w[:] = 0.0
     for i in range(4):
+        dx[L.ROTOR0 + i] = _rotor_rate(x[L.ROTOR0 + i], u[L.CMD_ROTOR0 + i], P, rotor_model)
+        rate, dslot, acc = servo_motion(x[L.TILT0 + i], x[L.TILT_RATE0 + i],
+                                        u[L.CMD_TILT0 + i], P, servo_model)
+        dx[L.TILT0 + i] = rate
+        dx[L.TILT_RATE0 + i] = dslot
         n = x[L.ROTOR0 + i]
         al = x[L.TILT0 + i]
         sal, cal = math.sin(al), math.cos(al)
         n2 = n * n
-        rotor_wrench(P, i, n2 * sal, n2 * cal, out)
+        rotor_wrench(P, i, n2 * sal, n2 * cal, w)
         if gyro or react:
             a = P[L.P_ARM_ANGLE0 + i]
             ca, sa = math.cos(a), math.sin(a)
             # rotor-frame axes in the body: e_x = Rz(a) e_x, e_z = Rz(a) Rx(alpha) e_z
-            exx, exy = ca, sa
             ezx, ezy, ezz = sa * sal, -ca * sal, cal
             if react:
-                out[3] -= ja * tilt_acc[i] * exx
-                out[4] -= ja * tilt_acc[i] * exy
+                w[3] -= ja * acc * ca
+                w[4] -= ja * acc * sa
             if gyro:
-                wx = omega[0] + tilt_rate[i] * exx
-                wy = omega[1] + tilt_rate[i] * exy
-                wz = omega[2]
                 h = jr * P[L.P_SPIN0 + i] * n
-                out[3] += h * (wy * ezz - wz * ezy)
-                out[4] += h * (wz * ezx - wx * ezz)
-                out[5] += h * (wx * ezy - wy * ezx)
+                # tilt-rate part: h rate (e_x x e_z), e_x = [ca, sa, 0]
+                w[3] += h * rate * (sa * ezz)
+                w[4] += h * rate * (-ca * ezz)
+                w[5] += h * rate * (ca * ezy - sa * ezx)
+                w[6] += h * ezx
+                w[7] += h * ezy
+                w[8] += h * ezz
+
+
+@jit
+def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
+                out: np.ndarray) -> None:
+    """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]`` at body
+    rate ``omega`` (rad/s), gyroscopic and servo reaction terms included as the options say."""
+    w = np.empty(9)
+    scratch = np.empty(x.shape[0])
+    actuator_wrench(x, u, P, scratch, w)
+    out[0:3] = w[0:3]
+    out[3] = w[3] + omega[1] * w[8] - omega[2] * w[7]
+    out[4] = w[4] + omega[2] * w[6] - omega[0] * w[8]
+    out[5] = w[5] + omega[0] * w[7] - omega[1] * w[6]
+
+
+@jit
+def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: np.ndarray, dx: np.ndarray) -> None:
+    """Position, velocity, attitude and rate slots of ``dx`` under the rotors' action ``w``
+    (see ``actuator_wrench``)."""
+    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+    w0, w1, w2 = x[L.WX], x[L.WY], x[L.WZ]
+    if P[L.P_SMALL_ANGLE] != 0.0:
+        phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
+        bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
+    else:
+        bp, bq, br = w0, w1, w2
+    nrm2 = qw * qw + qx * qx + qy * qy + qz * qz
+    fx, fy, fz = w[0], w[1], w[2]
+    # R(q) f for a quaternion of any norm (R = rotation / |q|^2 form)
+    m = P[L.P_MASS] * nrm2
+    dx[L.PX], dx[L.PY], dx[L.PZ] = x[L.VX], x[L.VY], x[L.VZ]
+    dx[L.VX] = ((qw * qw + qx * qx - qy * qy - qz * qz) * fx + 2.0 * (qx * qy - qw * qz) * fy
+                + 2.0 * (qx * qz + qw * qy) * fz) / m
+    dx[L.VY] = (2.0 * (qx * qy + qw * qz) * fx + (qw * qw - qx * qx + qy * qy - qz * qz) * fy
+                + 2.0 * (qy * qz - qw * qx) * fz) / m
+    dx[L.VZ] = (2.0 * (qx * qz - qw * qy) * fx + 2.0 * (qy * qz + qw * qx) * fy
+                + (qw * qw - qx * qx - qy * qy + qz * qz) * fz) / m + P[L.P_G]
+    ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
+    mx = w[3] + w1 * w[8] - w2 * w[7]
+    my = w[4] + w2 * w[6] - w0 * w[8]
+    mz = w[5] + w0 * w[7] - w1 * w[6]
+    if P[L.P_RIGID_COUPLING] != 0.0:
+        mx -= w1 * w2 * (izz - iyy)
+        my -= w2 * w0 * (ixx - izz)
+        mz -= w0 * w1 * (iyy - ixx)
+    dx[L.WX] = mx / ixx
+    dx[L.WY] = my / iyy
+    dx[L.WZ] = mz / izz
+    dx[L.QW] = 0.5 * (-qx * bp - qy * bq - qz * br)
+    dx[L.QX] = 0.5 * (qw * bp + qy * br - qz * bq)
+    dx[L.QY] = 0.5 * (qw * bq + qz * bp - qx * br)
+    dx[L.QZ] = 0.5 * (qw * br + qx * bq - qy * bp)
 
 
 @jit
@@ -133,52 +195,16 @@ def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> N
 
     Time-invariant: the command carries all time dependence.
     """
-    rotor_model = int(P[L.P_ROTOR_MODEL])
-    servo_model = int(P[L.P_SERVO_MODEL])
-    tilt_acc = np.empty(4)
-    tilt_rate = np.empty(4)
-    for i in range(4):
-        dx[L.ROTOR0 + i] = _rotor_rate(x[L.ROTOR0 + i], u[L.CMD_ROTOR0 + i], P, rotor_model)
-        rate, dslot, acc = servo_motion(x[L.TILT0 + i], x[L.TILT_RATE0 + i],
-                                        u[L.CMD_TILT0 + i], P, servo_model)
-        tilt_rate[i] = rate
-        tilt_acc[i] = acc
-        dx[L.TILT0 + i] = rate
-        dx[L.TILT_RATE0 + i] = dslot
+    w = np.empty(9)
+    actuator_wrench(x, u, P, dx, w)
+    rigid_body_derivative(x, P, w, dx)
 
-    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
-    w = x[L.WX:L.WZ + 1]
-    small_angle = P[L.P_SMALL_ANGLE] != 0.0
-    if small_angle:
-        phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
-        bp, bq, br = body_rates_from_euler_rates(phi, theta, w[0], w[1], w[2])
-    else:
-        bp, bq, br = w[0], w[1], w[2]
 
-    wrench = np.empty(6)
-    body_wrench(x, u, P, tilt_acc, tilt_rate, w, wrench)
-
-    R = quat_to_rotation(qw, qx, qy, qz)
-    m = P[L.P_MASS]
-    for k in range(3):
-        dx[L.PX + k] = x[L.VX + k]
-        dx[L.VX + k] = (R[k, 0] * wrench[0] + R[k, 1] * wrench[1] + R[k, 2] * wrench[2]) / m
-    dx[L.VZ] += P[L.P_G]
-
-    ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
-    mx, my, mz = wrench[3], wrench[4], wrench[5]
-    if P[L.P_RIGID_COUPLING] != 0.0:
-        mx -= w[1] * w[2] * (izz - iyy)
-        my -= w[2] * w[0] * (ixx - izz)
-        mz -= w[0] * w[1] * (iyy - ixx)
-    dx[L.WX] = mx / ixx
-    dx[L.WY] = my / iyy
-    dx[L.WZ] = mz / izz
-
-    dx[L.QW] = 0.5 * (-qx * bp - qy * bq - qz * br)
-    dx[L.QX] = 0.5 * (qw * bp + qy * br - qz * bq)
-    dx[L.QY] = 0.5 * (qw * bq + qz * bp - qx * br)
-    dx[L.QZ] = 0.5 * (qw * br + qx * bq - qy * bp)
+@jit
+def actuators_frozen(P: np.ndarray) -> bool:
+    """True when no actuator has dynamics (ideal rotors and servos): their state and so the
+    rotors' action ``w`` stay constant over an integration step."""
+    return int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL and int(P[L.P_SERVO_MODEL]) == L.SERVO_IDEAL
 
 
 @jit

@@ -84,6 +84,81 @@ def _rows(a: np.ndarray | None, default: np.ndarray, n: int, width: int,
     return np.ascontiguousarray(a)
 
 
+@dataclass
+class PreparedBatch:
+    """Every array the batch kernel takes, built once (``prepare_batch``); ``run()``
+    simulates from a fresh copy of the initial states, so it can be timed and repeated."""
+
+    X0: np.ndarray
+    P: np.ndarray
+    ctrl_kind: int
+    C: np.ndarray
+    ref_kind: int
+    R: np.ndarray
+    dt: float
+    n_steps: int
+    control_every: int
+    sample_every: int
+    limits: np.ndarray
+
+    def run(self) -> BatchResult:
+        """Run the kernel once and wrap what it kept."""
+        n = len(self.X0)
+        X = self.X0.copy()
+        cap = self.n_steps // self.sample_every + 2 if self.sample_every else 0
+        rec_x = np.zeros((n, cap, L.NX))
+        rec_u = np.zeros((n, cap, L.NU))
+        rec_r = np.zeros((n, cap, L.NR))
+        rec_aux = np.zeros((n, cap, L.NAUX))
+        summary = np.zeros((n, NSUM))
+        status = np.zeros(n, dtype=np.int64)
+        steps = np.zeros(n, dtype=np.int64)
+        n_rec = np.zeros(n, dtype=np.int64)
+        run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
+                  self.n_steps, self.control_every, self.sample_every, self.limits, rec_x,
+                  rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+        out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
+        if self.sample_every:
+            m = int(n_rec.max()) if n else 0
+            out.t = np.arange(m) * self.sample_every * self.dt
+            out.x, out.u = rec_x[:, :m], rec_u[:, :m]
+            out.r, out.aux = rec_r[:, :m], rec_aux[:, :m]
+            out.n_recorded = n_rec
+        return out
+
+
+def prepare_batch(scenario: Scenario, n: int | None = None, *,
+                  x0: np.ndarray | None = None, params: np.ndarray | None = None,
+                  references: np.ndarray | None = None, redesign: bool = False,
+                  record: str = "summary", sample_every: int | None = None) -> PreparedBatch:
+    """The arrays of :func:`simulate_batch` (same arguments), without running."""
+    sc = scenario
+    if n is None:
+        for a in (x0, params, references):
+            if a is not None and np.ndim(a) == 2:
+                n = len(a)
+                break
+        else:
+            raise ValueError("give n or a per-vehicle array")
+    if record not in ("summary", "full"):
+        raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
+    P0 = sc.params
+    X = _rows(x0, sc.x0, n, L.NX, "x0")
+    P = _rows(params, P0, n, L.NP, "params")
+    R = _rows(references, sc.reference, n, NRP, "references")
+    if redesign:
+        C = np.stack([sc.controller.pack(p) for p in P])
+    else:
+        C = np.tile(sc.controller.pack(P0), (n, 1))
+    limits = np.zeros(NLIM)
+    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
+    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
+    every = (sample_every or sc.sample_every) if record == "full" else 0
+    return PreparedBatch(X, P, CONTROLLER_KINDS[sc.controller_kind], C,
+                         REFERENCE_KINDS[sc.reference_kind], R, sc.dt, sc.n_steps,
+                         sc.control_every, every, limits)
+
+
 def simulate_batch(scenario: Scenario, n: int | None = None, *,
                    x0: np.ndarray | None = None, params: np.ndarray | None = None,
                    references: np.ndarray | None = None, redesign: bool = False,
@@ -103,51 +178,8 @@ def simulate_batch(scenario: Scenario, n: int | None = None, *,
         sample_every: plant steps per recorded sample with ``record="full"`` (default: the
             scenario's).
     """
-    sc = scenario
-    if n is None:
-        for a in (x0, params, references):
-            if a is not None and np.ndim(a) == 2:
-                n = len(a)
-                break
-        else:
-            raise ValueError("give n or a per-vehicle array")
-    if record not in ("summary", "full"):
-        raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
-    P0 = sc.params
-    X = _rows(x0, sc.x0, n, L.NX, "x0")
-    P = _rows(params, P0, n, L.NP, "params")
-    R = _rows(references, sc.reference, n, NRP, "references")
-    if redesign:
-        C = np.stack([sc.controller.pack(p) for p in P])
-    else:
-        C = np.tile(sc.controller.pack(P0), (n, 1))
-    n_steps = sc.n_steps
-    every = 0
-    cap = 0
-    if record == "full":
-        every = sample_every or sc.sample_every
-        cap = n_steps // every + 2
-    rec_x = np.zeros((n, cap, L.NX))
-    rec_u = np.zeros((n, cap, L.NU))
-    rec_r = np.zeros((n, cap, L.NR))
-    rec_aux = np.zeros((n, cap, L.NAUX))
-    limits = np.zeros(NLIM)
-    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
-    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
-    summary = np.zeros((n, NSUM))
-    status = np.zeros(n, dtype=np.int64)
-    steps = np.zeros(n, dtype=np.int64)
-    n_rec = np.zeros(n, dtype=np.int64)
-    run_batch(X, P, CONTROLLER_KINDS[sc.controller_kind], C, REFERENCE_KINDS[sc.reference_kind],
-              R, sc.dt, n_steps, sc.control_every, every, limits, rec_x, rec_u, rec_r, rec_aux,
-              summary, status, steps, n_rec)
-    out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
-    if record == "full":
-        m = int(n_rec.max()) if n else 0
-        out.t = np.arange(m) * every * sc.dt
-        out.x, out.u, out.r, out.aux = rec_x[:, :m], rec_u[:, :m], rec_r[:, :m], rec_aux[:, :m]
-        out.n_recorded = n_rec
-    return out
+    return prepare_batch(scenario, n, x0=x0, params=params, references=references,
+                         redesign=redesign, record=record, sample_every=sample_every).run()
 
 
 def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,

@@ -10,7 +10,17 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit
-from ..models.dynamics import derivative
+from ..models.dynamics import actuator_wrench, actuators_frozen, rigid_body_derivative
+
+
+@jit
+def _stage(x: np.ndarray, u: np.ndarray, P: np.ndarray, w: np.ndarray, frozen: bool,
+           dx: np.ndarray) -> None:
+    # the plant's derivative (models.dynamics.derivative); with frozen actuators the rotors'
+    # action w and the actuator slots (zero rates) computed at the step's start still hold
+    if not frozen:
+        actuator_wrench(x, u, P, dx, w)
+    rigid_body_derivative(x, P, w, dx)
 
 
 @jit
@@ -18,16 +28,23 @@ def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.nd
     """Advance ``x`` in place by ``dt`` seconds. ``work`` is scratch of shape ``(5, NX)``."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     n = x.shape[0]
-    derivative(x, u, P, k1)
+    w = np.empty(9)
+    frozen = actuators_frozen(P)
+    actuator_wrench(x, u, P, k1, w)
+    if frozen:
+        k2[:] = k1
+        k3[:] = k1
+        k4[:] = k1
+    rigid_body_derivative(x, P, w, k1)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * dt * k1[i]
-    derivative(tmp, u, P, k2)
+    _stage(tmp, u, P, w, frozen, k2)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * dt * k2[i]
-    derivative(tmp, u, P, k3)
+    _stage(tmp, u, P, w, frozen, k3)
     for i in range(n):
         tmp[i] = x[i] + dt * k3[i]
-    derivative(tmp, u, P, k4)
+    _stage(tmp, u, P, w, frozen, k4)
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     nrm = math.sqrt(x[L.QW] ** 2 + x[L.QX] ** 2 + x[L.QY] ** 2 + x[L.QZ] ** 2)

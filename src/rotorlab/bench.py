@@ -1,0 +1,169 @@
+"""``rotorlab bench``: simulation speed of both vehicles with their paper controllers (RK4,
+dt 1 ms, controller every step), against the plain numpy implementation of the same closed
+loops in ``benchmarks/numpy_baseline.py``, measured in the same run.
+
+Workloads: one vehicle through the scenario (steps/s); batches of 1, 100 and 10,000 vehicles
+with random targets (vehicle-steps/s, all cores); peak memory of a 10,000-vehicle batch that
+keeps only summary values (measured in a fresh child process, as its peak resident set). The
+numpy baseline runs fewer steps (its rate per step does not depend on the run's length).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+BATCHES = (1, 100, 10000)
+VEHICLES = {"tilt": "tilt-stabilize", "conventional": "smc-waypoint"}
+# steps of each workload: (rotorlab, numpy) per batch size; "single" is the 10 s scenario
+STEPS = {False: {"single": (10000, 1000), 1: (10000, 1000), 100: (2000, 200), 10000: (200, 20)},
+         True: {"single": (2000, 200), 1: (2000, 200), 100: (200, 20), 10000: (20, 3)}}
+
+
+def load_baseline() -> ModuleType:
+    """Import ``benchmarks/numpy_baseline.py`` from the source checkout."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "numpy_baseline.py"
+    if not path.is_file():
+        raise ConfigError(str(path), "(file)", "numpy baseline not found: run "
+                          "`rotorlab bench` from a source checkout (pip install -e .)")
+    spec = importlib.util.spec_from_file_location("rotorlab_numpy_baseline", path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _best(f: Any, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
+    from .control.allocation import allocation_pinv, mixer_inverse
+    from .scenarios.scenario import load_scenario
+    from .sim.batch import prepare_batch, random_targets
+
+    sc = load_scenario(VEHICLES[kind])
+    P = sc.params
+    rng = np.random.default_rng(0)
+    steps = STEPS[quick]
+    ctrl = sc.controller
+
+    def rotorlab_rate(b: int, n: int) -> float:
+        s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
+        job = prepare_batch(s, b, references=random_targets(s, b, rng))
+        job.run()  # compile / warm
+        return b * n / _best(job.run, 3 if b < 10000 else 1)
+
+    def numpy_rate(b: int, n: int) -> float:
+        X0 = np.tile(sc.x0, (b, 1))
+        R = random_targets(sc, b, rng)
+        if kind == "tilt":
+            Kp, Kt = ctrl.gains(sc.vehicle.mass, sc.vehicle.ixx, sc.vehicle.iyy,
+                                sc.vehicle.izz)
+            A_pinv = allocation_pinv(P)
+
+            def run() -> None:
+                base.simulate_tilt_lqr(X0, P, Kp, Kt, A_pinv, R[:, 0:3], R[:, 3:6], sc.dt, n)
+        else:
+            M_inv = mixer_inverse(P)
+
+            def run() -> None:
+                base.simulate_conventional_smc(
+                    X0, P, M_inv, R[:, 0:3], R[:, 3:6], sc.dt, n, mode=ctrl.mode,
+                    att_gains=(ctrl.attitude.k, ctrl.attitude.q, ctrl.attitude.alpha),
+                    alt_gains=(ctrl.altitude.k, ctrl.altitude.q, ctrl.altitude.alpha),
+                    xy_gains=(ctrl.xy.k, ctrl.xy.q, ctrl.xy.alpha),
+                    boundary_layer=ctrl.boundary_layer, max_tilt=ctrl.max_tilt)
+        return b * n / _best(run, 2 if b < 10000 else 1)
+
+    n1, nb1 = steps["single"]
+    single = prepare_batch(sc.with_values(duration=n1 * sc.dt), 1)
+    single.run()
+    out: dict[str, Any] = {"scenario": sc.name, "single_steps_per_s": n1 / _best(single.run, 5),
+                           "numpy_single_steps_per_s": numpy_rate(1, nb1)}
+    out["batch_vehicle_steps_per_s"] = {}
+    out["numpy_batch_vehicle_steps_per_s"] = {}
+    for b in BATCHES:
+        nr, nn = steps[b]
+        out["batch_vehicle_steps_per_s"][str(b)] = rotorlab_rate(b, nr)
+        out["numpy_batch_vehicle_steps_per_s"][str(b)] = numpy_rate(b, nn)
+    out["ratio_single"] = out["single_steps_per_s"] / out["numpy_single_steps_per_s"]
+    out["ratio_batch"] = {k: out["batch_vehicle_steps_per_s"][k] /
+                          out["numpy_batch_vehicle_steps_per_s"][k] for k in map(str, BATCHES)}
+    out.update(_peak_memory(sc.name, 0.05 if quick else 1.0))
+    out["cpu_count"] = os.cpu_count()
+    return out
+
+
+_MEMORY_CHILD = """
+import resource, sys, numpy as np
+from rotorlab.scenarios.scenario import load_scenario
+from rotorlab.sim.batch import simulate_batch, random_targets
+sc = load_scenario(sys.argv[1], duration=float(sys.argv[2]))
+simulate_batch(sc, 2)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+b = simulate_batch(sc, 10000, references=random_targets(sc, 10000, np.random.default_rng(0)))
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(before / 1024.0, after / 1024.0, int(b.ok.sum()))
+"""
+
+
+def _peak_memory(name: str, duration: float) -> dict[str, Any]:
+    """Peak resident memory (MB) of a fresh process running a 10,000-vehicle summary batch."""
+    r = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, name, str(duration)],
+                       capture_output=True, text=True, check=True)
+    before, after, ok = r.stdout.split()
+    return {"peak_memory_mb": float(after), "memory_before_batch_mb": float(before),
+            "memory_batch_duration_s": duration, "memory_batch_ok": int(ok)}
+
+
+def bench(quick: bool = False) -> dict[str, Any]:
+    """Run every workload; the tilt-rotor's figures at the top level, the conventional
+    vehicle's under ``"conventional"``."""
+    base = load_baseline()
+    res = _workload("tilt", quick, base)
+    res["conventional"] = _workload("conventional", quick, base)
+    res["quick"] = quick
+    return res
+
+
+def _print(res: dict[str, Any]) -> None:
+    for label, r in (("tilt-rotor + LQR + allocation", res),
+                     ("conventional + SMC", res["conventional"])):
+        print(f"{label} ({r['scenario']}), RK4 dt 1 ms, {r['cpu_count']} CPUs")
+        print(f"  {'workload':<22}{'rotorlab':>14}{'numpy':>14}{'ratio':>9}")
+        print(f"  {'single (steps/s)':<22}{r['single_steps_per_s']:>14.4g}"
+              f"{r['numpy_single_steps_per_s']:>14.4g}{r['ratio_single']:>9.1f}")
+        for b in map(str, BATCHES):
+            print(f"  {'batch ' + b + ' (veh-steps/s)':<22}"
+                  f"{r['batch_vehicle_steps_per_s'][b]:>14.4g}"
+                  f"{r['numpy_batch_vehicle_steps_per_s'][b]:>14.4g}{r['ratio_batch'][b]:>9.1f}")
+        print(f"  peak memory, 10,000 vehicles, summary only: {r['peak_memory_mb']:.0f} MB "
+              f"({r['memory_before_batch_mb']:.0f} MB before the batch)")
+
+
+def run_bench(quick: bool = False, as_json: bool = False) -> int:
+    """CLI entry: print the figures (or one JSON object); returns the exit code."""
+    res = bench(quick)
+    if as_json:
+        print(json.dumps(res))
+    else:
+        _print(res)
+    return 0

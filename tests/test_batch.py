@@ -1,0 +1,79 @@
+"""Batched simulation: one kernel for one vehicle and for many."""
+
+import numpy as np
+import pytest
+
+from rotorlab import layout as L
+from rotorlab.models.dynamics import derivative
+from rotorlab.params import ModelOptions, load_preset, pack
+from rotorlab.scenarios.scenario import load_scenario
+from rotorlab.sim.batch import perturbed_params, random_targets, simulate_batch
+from rotorlab.sim.integrate import rk4_step
+from rotorlab.sim.simulate import simulate
+
+
+@pytest.mark.parametrize("name", ["tilt-stabilize", "smc-waypoint"])
+def test_vehicle_in_a_batch_gives_the_same_trajectory_as_alone(name):
+    sc = load_scenario(name, duration=2.0)
+    rng = np.random.default_rng(7)
+    R = random_targets(sc, 5, rng, position_spread=1.0)
+    P = perturbed_params(sc, 5, rng, mass=0.1, inertia=0.1)
+    batch = simulate_batch(sc, x0=None, params=P, references=R, record="full")
+    for b in (0, 3):
+        # perturbed plants under the nominal design: row b of the batch equals a batch of one
+        one = simulate_batch(sc, 1, params=P[b:b + 1], references=R[b:b + 1], record="full")
+        np.testing.assert_allclose(batch.x[b], one.x[0], rtol=0, atol=1e-12)
+    nominal = simulate(sc, progress=False)
+    same = simulate_batch(sc, 3, record="full")
+    np.testing.assert_allclose(same.x[1], nominal.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(same.final_state[2], nominal.x[-1], rtol=0, atol=1e-12)
+
+
+def test_batch_redesign_equals_single_runs_of_each_vehicle():
+    sc = load_scenario("tilt-stabilize", duration=1.0)
+    P = perturbed_params(sc, 3, np.random.default_rng(3), mass=0.2)
+    batch = simulate_batch(sc, params=P, redesign=True, record="full")
+    for b in range(3):
+        alone = simulate(sc.with_values(**{"vehicle_overrides.mass": float(P[b, L.P_MASS])}),
+                         progress=False)
+        np.testing.assert_allclose(batch.x[b], alone.x, rtol=0, atol=1e-12)
+
+
+def test_summary_batch_keeps_no_trajectory_and_bounded_memory():
+    sc = load_scenario("tilt-stabilize", duration=0.5)
+    res = simulate_batch(sc, 50, references=random_targets(sc, 50, np.random.default_rng(0)))
+    assert res.x is None and res.t is None
+    assert res.final_state.shape == (50, L.NX)
+    assert res.ok.all()
+    assert np.all(res.position_error_max > 0)
+
+
+def test_rk4_with_frozen_ideal_actuators_equals_generic_rk4_on_the_derivative():
+    v = load_preset("paper2")
+    P = pack(v, ModelOptions())
+    rng = np.random.default_rng(1)
+    x = np.zeros(L.NX)
+    q = rng.normal(size=4)
+    x[L.QW:L.QZ + 1] = q / np.linalg.norm(q)
+    x[L.WX:L.WZ + 1] = rng.normal(size=3)
+    x[L.VX:L.VZ + 1] = rng.normal(size=3)
+    x[L.ROTOR0:L.ROTOR0 + 4] = rng.uniform(200, 500, 4)
+    x[L.TILT0:L.TILT0 + 4] = rng.uniform(-0.5, 0.5, 4)
+    u = np.concatenate([x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4]])
+    dt = 1e-3
+
+    def f(y):
+        d = np.zeros(L.NX)
+        derivative(y, u, P, d)
+        return d
+    k1 = f(x)
+    k2 = f(x + 0.5 * dt * k1)
+    k3 = f(x + 0.5 * dt * k2)
+    k4 = f(x + dt * k3)
+    ref = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    ref[L.QW:L.QZ + 1] /= np.linalg.norm(ref[L.QW:L.QZ + 1])
+    y = x.copy()
+    rk4_step(y, u, P, dt, np.empty((5, L.NX)))
+    np.testing.assert_allclose(y, ref, rtol=0, atol=1e-13)
+    # and a tilt-rate that changes within the step would not be frozen
+    assert np.any(k1[L.WX:L.WZ + 1] != k4[L.WX:L.WZ + 1])

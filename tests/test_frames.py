@@ -114,15 +114,10 @@ def test_quat_to_euler_close_to_90_deg_pitch_gives_the_same_rotation():
                                        frames.euler_to_rotation(phi, theta, psi), atol=1e-8)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "source bug: frames.quat_to_euler at exactly +-90 deg pitch feeds round-off "
-    "(both arguments ~1e-17) to atan2 for roll and yaw, so the angles it returns are not "
-    "even a split of the same rotation (R differs by up to 2 in an entry); it should "
-    "detect gimbal lock (|2(wy - xz)| ~ 1) and return e.g. phi = 0 and yaw from the "
-    "combined angle"))
 @pytest.mark.parametrize("q", [
     frames.euler_to_quat(0.3, math.pi / 2, -0.7),
     np.array([0.0, 1.0, 0.0, 1.0]) / math.sqrt(2.0),   # half turn about (1, 0, 1)
+    frames.euler_to_quat(-1.1, -math.pi / 2, 2.5),
 ])
 def test_quat_to_euler_at_exactly_90_deg_pitch_gives_the_same_rotation(q):
     e = frames.quat_to_euler(*q)

@@ -78,16 +78,19 @@ def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
 def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """ZYX Euler angles ``(phi, theta, psi)`` in rad of a quaternion.
 
-    ``theta`` lies in [-pi/2, pi/2]; at exactly +-90 deg pitch roll and yaw are not
-    separable and the split returned is the one ``atan2`` gives.
+    ``theta`` lies in [-pi/2, pi/2]; at +-90 deg pitch (|sin theta| within 1e-14 of 1) roll and yaw are
+    not separable: roll is returned as 0 and yaw carries their combination.
     """
     nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     w, x, y, z = qw / nrm, qx / nrm, qy / nrm, qz / nrm
     s = 2.0 * (w * y - x * z)
-    if s > 1.0:
-        s = 1.0
-    elif s < -1.0:
-        s = -1.0
+    if abs(s) >= 1.0 - 1e-14:
+        # gimbal lock: only psi - phi (s = +1) or psi + phi (s = -1) is defined; put it all
+        # in yaw, roll zero, so the angles still describe the same rotation
+        theta = math.copysign(0.5 * math.pi, s)
+        psi = -2.0 * math.atan2(x, w) if s > 0.0 else 2.0 * math.atan2(x, w)
+        psi = (psi + math.pi) % (2.0 * math.pi) - math.pi
+        return 0.0, theta, psi
     phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     theta = math.asin(s)
     psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

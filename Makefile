@@ -9,6 +9,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e .
+	@echo "compiling the simulation kernels once (cached on disk) ..."
+	$(VENV)/bin/rotorlab run smc-attitude --duration 0.01 --no-plots --out $(VENV)/warmup > /dev/null
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed

@@ -96,13 +96,23 @@ def quat_to_rotation(q: np.ndarray) -> np.ndarray:
 
 
 def quat_to_euler(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """ZYX Euler angles ``(phi, theta, psi)`` (each ``(B,)``) of quaternions ``(B, 4)``."""
+    """ZYX Euler angles ``(phi, theta, psi)`` (each ``(B,)``) of quaternions ``(B, 4)``.
+
+    At gimbal lock (``|sin theta|`` within 1e-14 of 1) roll is 0 and yaw carries the
+    combination, as in ``rotorlab.frames.quat_to_euler``.
+    """
     q = q / np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    s = np.clip(2.0 * (w * y - x * z), -1.0, 1.0)
+    s = 2.0 * (w * y - x * z)
     phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    theta = np.arcsin(s)
+    theta = np.arcsin(np.clip(s, -1.0, 1.0))
     psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    lock = np.abs(s) >= 1.0 - 1e-14
+    if lock.any():
+        half = 2.0 * np.arctan2(x, w)
+        phi = np.where(lock, 0.0, phi)
+        theta = np.where(lock, np.copysign(0.5 * np.pi, s), theta)
+        psi = np.where(lock, _wrap(np.where(s > 0.0, -half, half)), psi)
     return phi, theta, psi
 
 
@@ -233,11 +243,13 @@ def _actuators(X: np.ndarray, U: np.ndarray, pl: Plant, dX: np.ndarray
     return rate, acc
 
 
-def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
-                tilt_acc: np.ndarray | None) -> tuple[tuple[np.ndarray, ...],
-                                                      tuple[np.ndarray, ...]]:
-    """Total rotor force ``(Fx, Fy, Fz)`` and moment ``(Mx, My, Mz)`` on the body (FRD),
-    each component ``(B,)``; ``tilt_rate``/``tilt_acc`` ``(B, 4)`` or ``None`` (ideal servo).
+def rotor_action(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
+                 tilt_acc: np.ndarray | None) -> tuple[tuple[np.ndarray, ...], ...]:
+    """The rotors' action on the body: force ``F``, moment ``M0`` without the body-rate part
+    of the gyroscopic term, and the rotors' angular momentum ``H = sum_i J_p s_i n_i e_z,i``
+    (``None`` without gyroscopic term); the moment is ``M0 + omega x H``. Each a tuple of
+    three ``(B,)`` components (FRD). ``tilt_rate``/``tilt_acc``: ``(B, 4)`` or ``None``
+    (ideal servos).
 
     Works on ``(B, 4)`` component arrays (one column per rotor) of the rotor frames
     ``B_R_Ri = Rz(a_i) Rx(alpha_i)``.
@@ -269,17 +281,29 @@ def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
         Mz += hr * (ca * ezy - sa * ezx)
     one = _ONES4
     F = (Tx @ one, Ty @ one, Tz @ one)
-    M = (Mx @ one, My @ one, Mz @ one)
+    M0 = (Mx @ one, My @ one, Mz @ one)
+    H = None
     if pl.gyroscopic:
-        # sum_i J_p s_i n_i omega x e_z,i = omega x H with H = sum_i J_p s_i n_i e_z,i
+        # sum_i J_p s_i n_i omega x e_z,i = omega x H
         h = pl.spin_jr4 * n
-        Hx, Hy, Hz = (h * ezx) @ one, (h * ezy) @ one, (h * ezz) @ one
-        p, q, r = X[:, 10], X[:, 11], X[:, 12]
-        M = (M[0] + (q * Hz - r * Hy), M[1] + (r * Hx - p * Hz), M[2] + (p * Hy - q * Hx))
-    return F, M
+        H = ((h * ezx) @ one, (h * ezy) @ one, (h * ezz) @ one)
+    return F, M0, H
 
 
 _ONES4 = np.ones(4)
+
+
+def body_wrench(X: np.ndarray, pl: Plant, tilt_rate: np.ndarray | None,
+                tilt_acc: np.ndarray | None) -> tuple[tuple[np.ndarray, ...],
+                                                      tuple[np.ndarray, ...]]:
+    """Total rotor force ``(Fx, Fy, Fz)`` and moment ``(Mx, My, Mz)`` on the body (FRD),
+    each component ``(B,)``, at the body rate held in ``X``."""
+    F, M, H = rotor_action(X, pl, tilt_rate, tilt_acc)
+    if H is not None:
+        p, q, r = X[:, 10], X[:, 11], X[:, 12]
+        M = (M[0] + (q * H[2] - r * H[1]), M[1] + (r * H[0] - p * H[2]),
+             M[2] + (p * H[1] - q * H[0]))
+    return F, M
 
 
 def _body_rates_from_euler_rates(phi, theta, de):
@@ -290,22 +314,26 @@ def _body_rates_from_euler_rates(phi, theta, de):
                      -sf * de[:, 1] + cf * ct * de[:, 2]), axis=-1)
 
 
-def _derivative(X: np.ndarray, U: np.ndarray, pl: Plant) -> np.ndarray:
-    dX = np.empty_like(X)
-    tilt_rate, tilt_acc = _actuators(X, U, pl, dX)
+def _rigid_body(X: np.ndarray, pl: Plant, F, M, H, dX: np.ndarray) -> None:
+    """Position, velocity, attitude and rate slots of ``dX`` under the rotors' action."""
     q, w = X[:, QUAT], X[:, OMEGA]
     if pl.small_angle:
         phi, theta, _ = quat_to_euler(q)
         b = _body_rates_from_euler_rates(phi, theta, w)
     else:
         b = w
-    (Fx, Fy, Fz), (Mx, My, Mz) = body_wrench(X, pl, tilt_rate, tilt_acc)
+    Fx, Fy, Fz = F
+    Mx, My, Mz = M
+    p, qq, r = w[:, 0], w[:, 1], w[:, 2]
+    if H is not None:                     # gyroscopic, body-rate part: omega x H
+        Mx = Mx + (qq * H[2] - r * H[1])
+        My = My + (r * H[0] - p * H[2])
+        Mz = Mz + (p * H[1] - qq * H[0])
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation_entries(q)
     dX[:, POS] = X[:, VEL]
     dX[:, 3] = (r00 * Fx + r01 * Fy + r02 * Fz) / pl.m
     dX[:, 4] = (r10 * Fx + r11 * Fy + r12 * Fz) / pl.m
     dX[:, 5] = (r20 * Fx + r21 * Fy + r22 * Fz) / pl.m + pl.g
-    p, qq, r = w[:, 0], w[:, 1], w[:, 2]
     ixx, iyy, izz = pl.inertia[:, 0], pl.inertia[:, 1], pl.inertia[:, 2]
     if pl.rigid_coupling:                 # M - omega x I omega
         Mx = Mx - (qq * (izz * r) - r * (iyy * qq))
@@ -321,6 +349,19 @@ def _derivative(X: np.ndarray, U: np.ndarray, pl: Plant) -> np.ndarray:
     dX[:, 7] = 0.5 * (qw * bp + qy * br - qz * bq)
     dX[:, 8] = 0.5 * (qw * bq + qz * bp - qx * br)
     dX[:, 9] = 0.5 * (qw * br + qx * bq - qy * bp)
+
+
+def _derivative(X: np.ndarray, U: np.ndarray, pl: Plant, action=None) -> np.ndarray:
+    """``dX/dt``; ``action``: the rotors' action (``rotor_action``) when the actuators are
+    frozen (ideal rotors and servos: their slots have zero rate and their action is fixed
+    over a step), else computed here."""
+    dX = np.empty_like(X)
+    if action is None:
+        tilt_rate, tilt_acc = _actuators(X, U, pl, dX)
+        action = rotor_action(X, pl, tilt_rate, tilt_acc)
+    else:
+        dX[:, ROTOR.start:] = 0.0
+    _rigid_body(X, pl, *action, dX)
     return dX
 
 
@@ -355,13 +396,17 @@ def rk4_step(X: np.ndarray, U: np.ndarray, P: np.ndarray | Plant, dt: float) -> 
     U = np.broadcast_to(np.asarray(U, dtype=np.float64), (X.shape[0], NU))
     h = 0.5 * dt
     tmp = np.empty_like(X)
-    k1 = _derivative(X, U, pl)
+    # ideal rotors and servos: the actuator slots do not move within the step, so the rotors'
+    # action computed at its start holds at every stage (exact, as in rotorlab's rk4_step)
+    frozen = pl.rotor_model == ROTOR_IDEAL and pl.servo_model == SERVO_IDEAL
+    action = rotor_action(X, pl, None, None) if frozen else None
+    k1 = _derivative(X, U, pl, action)
     np.multiply(k1, h, out=tmp)
-    k2 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    k2 = _derivative(np.add(X, tmp, out=tmp), U, pl, action)
     np.multiply(k2, h, out=tmp)
-    k3 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    k3 = _derivative(np.add(X, tmp, out=tmp), U, pl, action)
     np.multiply(k3, dt, out=tmp)
-    k4 = _derivative(np.add(X, tmp, out=tmp), U, pl)
+    k4 = _derivative(np.add(X, tmp, out=tmp), U, pl, action)
     # k1 + 2 k2 + 2 k3 + k4, in place
     k2 += k3
     k2 *= 2.0
@@ -686,12 +731,18 @@ def _run(X0, P, design, R, control, per_vehicle, dt, n_steps, flip_cos, overspee
                        out=summ[:, S_TILT_MAX])
             summ[:, S_SAMPLES] += 1.0
             flags_acc |= flags
-            if overspeed_fails:
-                bad = np.flatnonzero(flags & FLAG_ROTOR_LIMIT)
-                if bad.size:
-                    U = U[stop(bad, np.full(idx.size, STATUS_OVERSPEED), k)]
-                    if idx.size == 0:
-                        break
+            # stop at the controller: a clipped rotor (with overspeed_fails) or a non-finite
+            # command (which wins), after the command is applied and sampled
+            over = (flags & FLAG_ROTOR_LIMIT) != 0 if overspeed_fails else None
+            finite_u = np.isfinite(U)
+            if (over is not None and over.any()) or not finite_u.all():
+                status = np.zeros(X.shape[0], dtype=np.int64)
+                if over is not None:
+                    status[over] = STATUS_OVERSPEED
+                status[~finite_u.all(axis=1)] = STATUS_NONFINITE
+                U = U[stop(np.flatnonzero(status), status, k)]
+                if idx.size == 0:
+                    break
             X = rk4_step(X, U, pl, dt)
             # failure checks
             qx, qy = X[:, 7], X[:, 8]
@@ -720,8 +771,8 @@ def simulate_tilt_lqr(X0: np.ndarray, P: np.ndarray, Kp: np.ndarray, Kt: np.ndar
     ``X0`` ``(B, NX)``; ``P`` ``(NP,)`` or ``(B, NP)``; ``Kp``, ``Kt`` ``(3, 6)`` or
     ``(B, 3, 6)``; ``A_pinv`` ``(8, 6)`` or ``(B, 8, 6)``; ``pos_ref`` (m, NED) and
     ``att_ref`` (rad, ZYX) ``(3,)`` or ``(B, 3)``. A vehicle stops (final state kept) when
-    its state is not finite, a rotor exceeds its limit, ``R_33 < flip_cos`` or (with
-    ``overspeed_fails``) the allocation clips a rotor, as in rotorlab's closed loop.
+    its state or command is not finite, a rotor exceeds its limit, ``R_33 < flip_cos`` or
+    (with ``overspeed_fails``) the allocation clips a rotor, as in rotorlab's closed loop.
     ``design``: packed parameters ``(NP,)`` or ``(B, NP)`` of the vehicle the controller
     was designed for (its mass, g, inertia and limits; default ``P``), so that perturbed
     plants can fly a nominal controller.

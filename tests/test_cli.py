@@ -503,14 +503,9 @@ def test_failing_run_in_a_real_process_exits_3_without_traceback(tmp_path):
     assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "flip"
 
 
-# ----------------------------------------------------------------------------- known bugs
+# ----------------------------------------------------------------------------- fixed bugs
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG analysis/metrics.py compute_metrics: a run of a moving reference that ends before "
-    "tracking_start leaves the tracking selection empty and np.max(pe) raises ValueError "
-    "('zero-size array to reduction operation maximum'), so a failing tilt-circle run "
-    "crashes with a traceback after writing only trajectory.csv (no metrics.json, exit 1)"))
 def test_run_failing_before_tracking_start_still_exits_3_with_metrics(capsys, tmp_path):
     rc, _, err = call(capsys, "run", "tilt-circle", "--set", "limits.flip_deg=5", "--out",
                       str(tmp_path), "--no-plots")
@@ -518,10 +513,6 @@ def test_run_failing_before_tracking_start_still_exits_3_with_metrics(capsys, tm
     assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "flip"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG: --duration shorter than metrics.tracking_start (smc-helix: 5 s) is neither "
-    "rejected (exit 2) nor handled: compute_metrics raises ValueError on the empty "
-    "tracking phase (np.max of an empty array) and the CLI dies with a traceback"))
 def test_duration_shorter_than_tracking_start_is_rejected_or_handled(capsys, tmp_path):
     rc, _, err = call(capsys, "run", "smc-helix", "--duration", "2", "--out", str(tmp_path),
                       "--no-plots")
@@ -532,11 +523,6 @@ def test_duration_shorter_than_tracking_start_is_rejected_or_handled(capsys, tmp
         assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "ok"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG sim/closed_loop.py run_segment: the state is checked only after the RK4 step, not "
-    "after apply_command writes the controller's command into the ideal-rotor state; with "
-    "tilt-stabilize at dt 0.5 s the row at t = 2.0 s already holds n1..n4 = NaN (and a "
-    "zero quaternion, Euler NaN) while the message says 'non-finite at t = 2.5 s'"))
 def test_nonfinite_failure_is_reported_at_the_first_nonfinite_state(capsys, tmp_path):
     rc, _, err = call(capsys, "run", "tilt-stabilize", "--dt", "0.5", "--set",
                       "control_rate=2.0", "--set", "limits.flip_deg=180", "--out",
@@ -548,11 +534,6 @@ def test_nonfinite_failure_is_reported_at_the_first_nonfinite_state(capsys, tmp_
     assert np.all(np.isfinite(data[:-1][:, state]))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG scenarios/scenario.py: LQR weights are only checked for sign, so a Q without "
-    "detectability (all zeros) or a near-singular R passes validation and "
-    "scipy.linalg.solve_continuous_are raises ValueError inside simulate (traceback, exit "
-    "1) instead of a one-line ConfigError with exit 2"))
 @pytest.mark.parametrize("setting", ["controller.q_position=[0,0,0,0,0,0]",
                                      "controller.r_position=[1e-300,1,1]"])
 def test_lqr_weights_without_a_stabilising_solution_exit_2(capsys, tmp_path, setting):
@@ -562,10 +543,6 @@ def test_lqr_weights_without_a_stabilising_solution_exit_2(capsys, tmp_path, set
     assert_one_line_error(err, "controller.")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "BUG scenarios/scenario.py: --set base=NAME is accepted and silently ignored (base is "
-    "only read by load_raw before --set items apply; resolve() drops it), although the "
-    "module promises that nothing a user writes is silently ignored"))
 def test_set_base_is_applied_or_rejected(capsys, tmp_path):
     rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", "base=\"tilt-circle\"",
                       "--duration", "0.5", "--out", str(tmp_path), "--no-plots")

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from rotorlab import layout as L
+from rotorlab.frames import quat_to_euler, quat_to_rotation
 from rotorlab.control import allocation as alloc
 from rotorlab.control.lqr import LQRConfig, lqr_control
 from rotorlab.control.smc import SMCConfig, SMCGains, smc_control
@@ -100,6 +101,26 @@ def test_layout_agrees_with_rotorlab():
     assert (nb.NSUM, nb.S_FLAGS, nb.S_SAMPLES) == (CL.NSUM, CL.S_FLAGS, CL.S_SAMPLES)
 
 
+def _gimbal_lock_quats(rng, n):
+    """Quaternions at exactly +-90 deg pitch (and within 1e-15 of it), any roll and yaw."""
+    att = rng.uniform(-math.pi, math.pi, (n, 3))
+    att[:, 1] = np.where(np.arange(n) % 2 == 0, 0.5 * math.pi, -0.5 * math.pi)
+    q = nb.euler_to_quat(att)
+    q[1::3] *= 1.0 + 1e-15
+    return q
+
+
+def test_quat_to_euler_matches_rotorlab():
+    rng = np.random.default_rng(4)
+    q = np.concatenate([rng.normal(size=(50, 4)), _gimbal_lock_quats(rng, 12)])
+    got = np.stack(nb.quat_to_euler(q), axis=-1)
+    want = np.array([quat_to_euler(*row) for row in q])
+    np.testing.assert_allclose(got, want, rtol=RTOL, atol=ATOL)
+    np.testing.assert_allclose(nb.quat_to_rotation(q),
+                               np.array([quat_to_rotation(*row) for row in q]),
+                               rtol=RTOL, atol=ATOL)
+
+
 @pytest.mark.parametrize("preset", ["paper1", "paper2"])
 @pytest.mark.parametrize("opt", list(OPTIONS))
 def test_derivative_matches_rotorlab(preset, opt):
@@ -108,6 +129,7 @@ def test_derivative_matches_rotorlab(preset, opt):
     P = _P(preset, opt)
     rng = np.random.default_rng(zlib.crc32(f"{preset}/{opt}".encode()))
     X, U = _random_states(rng, 64, P)
+    X[-8:, L.QW:L.QZ + 1] = _gimbal_lock_quats(rng, 8)
     np.testing.assert_allclose(nb.derivative(X, U, P), _rl_derivative(X, U, P),
                                rtol=RTOL, atol=ATOL)
 
@@ -190,6 +212,7 @@ def test_lqr_control_matches_rotorlab(opt, feedforward, preset):
     rng = np.random.default_rng(11)
     B = 120
     X = np.concatenate([_near_hover(rng, B // 3, P, sc) for sc in (0.1, 0.4, 1.0)])
+    X[-4:, L.QW:L.QZ + 1] = _gimbal_lock_quats(rng, 4)
     R = _random_refs(rng, B)
     U, aux = nb.lqr_control(X, R, P, s["Kp"], s["Kt"], s["A_pinv"], feedforward, design)
     U_rl, aux_rl = np.empty((B, L.NU)), np.empty((B, L.NAUX))
@@ -212,6 +235,7 @@ def test_smc_control_matches_rotorlab(mode, eps, opt):
     rng = np.random.default_rng(5)
     B = 120
     X = np.concatenate([_near_hover(rng, B // 3, P, sc) for sc in (0.1, 0.4, 1.0)])
+    X[-4:, L.QW:L.QZ + 1] = _gimbal_lock_quats(rng, 4)
     R = _random_refs(rng, B)
     U, aux = nb.smc_control(X, R, P, params, design)
     U_rl, aux_rl = np.empty((B, L.NU)), np.empty((B, L.NAUX))

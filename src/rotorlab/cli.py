@@ -61,7 +61,7 @@ def print_summary(metrics: dict[str, Any]) -> None:
     extra = [f"peak rotor speed {metrics['peak_rotor_speed_rad_s']:.1f} rad/s"]
     if metrics.get("peak_tilt_deg"):
         extra.append(f"peak tilt {metrics['peak_tilt_deg']:.2f} deg")
-    if "tracking" in metrics:
+    if metrics.get("tracking", {}).get("position_rmse_m") is not None:
         extra.append(f"tracking RMSE {metrics['tracking']['position_rmse_m']:.4f} m")
     if metrics["allocation_flags"]:
         extra.append("limits hit: " + ", ".join(metrics["allocation_flags"]))

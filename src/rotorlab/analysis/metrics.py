@@ -104,12 +104,13 @@ def compute_metrics(result: Any) -> dict[str, Any]:
             if np.any(sel):
                 ax["rmse"] = float(np.sqrt(np.mean(err[sel] ** 2)))
         m[name] = ax
-    if moving and len(t):
+    if moving:
         sel = t >= sc.tracking_start
         pe = np.linalg.norm(values[sel, :3] - refs[sel, :3], axis=1)
+        # a run that ended (or failed) before the tracking phase has no tracking figures
         m["tracking"] = {"start_s": sc.tracking_start,
-                         "position_rmse_m": float(np.sqrt(np.mean(pe ** 2))),
-                         "position_error_max_m": float(np.max(pe))}
+                         "position_rmse_m": float(np.sqrt(np.mean(pe ** 2))) if len(pe) else None,
+                         "position_error_max_m": float(np.max(pe)) if len(pe) else None}
     if sc.reference_kind == "attitude_square":
         m["attitude_steps"] = [s for s in all_steps if s["axis"] in ("phi", "theta", "psi")]
     x = result.x

@@ -193,6 +193,9 @@ def load_scenario(name_or_path: str, sets: list[str] | tuple[str, ...] = (),
     raw, src = load_raw(name_or_path)
     for item in sets:
         k, v = parse_set(item)
+        if k == "base":
+            raise ConfigError("--set", "base", "inheritance cannot be set from the command "
+                              "line: write `base = ...` in a scenario file")
         _set_path(raw, k, v, "--set")
     if duration is not None:
         raw["duration"] = duration
@@ -245,7 +248,11 @@ def _table(src: str, raw: Mapping[str, Any], key: str) -> dict[str, Any]:
 def _vehicle(raw: Mapping[str, Any], src: str) -> VehicleParams:
     if "vehicle" not in raw or not isinstance(raw["vehicle"], str):
         raise ConfigError(src, "vehicle", "missing preset name (e.g. \"paper2\")")
-    data, psrc = preset_dict(raw["vehicle"])
+    name = raw["vehicle"]
+    beside = Path(src).parent / name
+    if name.endswith(".toml") and not Path(name).is_absolute() and beside.is_file():
+        name = str(beside)  # a preset path is relative to the scenario file
+    data, psrc = preset_dict(name)
     over = _table(src, raw, "vehicle_overrides")
     check_keys(src, "vehicle_overrides.", over, _VEH_OVERRIDE)
     data = copy.deepcopy(data)
@@ -401,6 +408,19 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
     if model.rotor_model == "dc_motor" and vehicle.motor is None:
         raise ConfigError(src, "model.rotor_model", f"preset {vehicle.name} has no [motor]")
     kind, ctrl = _controller(raw, src)
+    if isinstance(ctrl, LQRConfig):
+        from ..control.lqr import attitude_model, lqr_gain, position_model
+
+        for loop, plant, q, r in (
+                ("position", position_model(vehicle.mass), ctrl.q_position, ctrl.r_position),
+                ("attitude", attitude_model(vehicle.ixx, vehicle.iyy, vehicle.izz),
+                 ctrl.q_attitude, ctrl.r_attitude)):
+            try:
+                lqr_gain(*plant, np.diag(q), np.diag(r))
+            except (ValueError, np.linalg.LinAlgError) as e:
+                raise ConfigError(src, f"controller.q_{loop}/r_{loop}", "these LQR weights "
+                                  f"have no stabilising solution ({str(e).splitlines()[0]})"
+                                  ) from None
     ref_kind, Rp = _reference(raw, src)
     x0 = _initial(raw, src, vehicle)
     duration = _num(src, "duration", raw["duration"], positive=True)
@@ -432,8 +452,9 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
     tracking_start = (_num(src, "metrics.tracking_start", ts, nonneg=True) if ts is not None
                       else (float(Rp[6]) if ref_kind in ("helix", "circle") else None))
     band = _num(src, "metrics.settle_band", met.get("settle_band", 0.02), positive=True)
-    if not isinstance(raw.get("notes", ""), str):
-        raise ConfigError(src, "notes", "must be a string")
+    for k in ("notes", "name", "description"):
+        if not isinstance(raw.get(k, ""), str):
+            raise ConfigError(src, k, "must be a string")
     return Scenario(
         name=str(raw["name"]), description=str(raw.get("description", "")), vehicle=vehicle,
         model=model, controller=ctrl, controller_kind=kind, reference_kind=ref_kind,

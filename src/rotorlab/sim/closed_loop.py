@@ -161,6 +161,9 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
             if limits[LIM_OVERSPEED_FAILS] != 0.0 and (_flags(ctrl_kind, aux)
                                                        & FLAG_ROTOR_LIMIT):
                 status = STATUS_OVERSPEED
+            for i in range(L.NU):
+                if not math.isfinite(u[i]):
+                    status = STATUS_NONFINITE
             apply_command(x, u, P)
             _summarise(x, r, aux, ctrl_kind, summary)
         if do_rec or (status != STATUS_OK and n_rec < cap):

@@ -717,18 +717,20 @@ def _run(X0, P, design, R, control, per_vehicle, dt, n_steps, flip_cos, overspee
                 break
             U, flags = control(X, R, pl, dz, [e for e, _ in extra])
             apply_command(X, U, pl)
-            # summary, sampled after the command is applied
+            # summary, sampled after the command is applied (running maxima ignore NaN, as
+            # rotorlab's max() does)
             e2 = np.einsum("bi,bi->b", X[:, POS] - R[:, R_POS], X[:, POS] - R[:, R_POS])
             summ[:, S_POS_SQ] += e2
-            np.maximum(summ[:, S_POS_MAX], np.sqrt(e2), out=summ[:, S_POS_MAX])
+            np.fmax(summ[:, S_POS_MAX], np.sqrt(e2), out=summ[:, S_POS_MAX])
             dot = np.abs(np.einsum("bi,bi->b", np.broadcast_to(qref, (X.shape[0], 4)),
                                    X[:, QUAT]))
             ang = 2.0 * np.arccos(np.minimum(dot, 1.0))
             summ[:, S_ATT_SQ] += ang * ang
-            np.maximum(summ[:, S_ATT_MAX], ang, out=summ[:, S_ATT_MAX])
-            np.maximum(summ[:, S_ROTOR_MAX], X[:, ROTOR].max(axis=1), out=summ[:, S_ROTOR_MAX])
-            np.maximum(summ[:, S_TILT_MAX], np.abs(X[:, TILT]).max(axis=1),
-                       out=summ[:, S_TILT_MAX])
+            np.fmax(summ[:, S_ATT_MAX], ang, out=summ[:, S_ATT_MAX])
+            np.fmax(summ[:, S_ROTOR_MAX], np.fmax.reduce(X[:, ROTOR], axis=1),
+                    out=summ[:, S_ROTOR_MAX])
+            np.fmax(summ[:, S_TILT_MAX], np.fmax.reduce(np.abs(X[:, TILT]), axis=1),
+                    out=summ[:, S_TILT_MAX])
             summ[:, S_SAMPLES] += 1.0
             flags_acc |= flags
             # stop at the controller: a clipped rotor (with overspeed_fails) or a non-finite

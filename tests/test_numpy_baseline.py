@@ -319,6 +319,7 @@ def test_lqr_closed_loop_per_vehicle_and_failures():
     att_ref = np.zeros((B, 3))
     att_ref[3] = [0.0, 0.0, 3.0]
     X0[4, L.QW:L.QZ + 1] = nb.euler_to_quat(np.array([1.2, 0.0, 0.0]))  # beyond flip_cos
+    X0[5, L.VX] = np.nan                        # a non-finite command at once
     for overspeed in (False, True):
         res = nb.simulate_tilt_lqr(X0, P, Kp, Kt, Ap, pos_ref, att_ref, 1e-3, 150,
                                    flip_cos=0.5, overspeed_fails=overspeed, design=design)

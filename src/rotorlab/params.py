@@ -192,7 +192,10 @@ _MOTOR_KEYS = ("b", "beta0", "beta1", "beta2", "voltage_max")
 _PRESET_TOP = ("name", "description", "source", "vehicle", "motor")
 
 
-def _number(src: str, key: str, value: Any, *, positive: bool) -> float:
+def check_number(src: str, key: str, value: Any, *, positive: bool = False,
+                 nonneg: bool = False) -> float:
+    """A finite number from a TOML value (positive or non-negative if asked), else a
+    ``ConfigError`` naming ``src`` and ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(src, key, f"must be a number, got {value!r}")
     v = float(value)
@@ -200,9 +203,13 @@ def _number(src: str, key: str, value: Any, *, positive: bool) -> float:
         raise ConfigError(src, key, f"must be finite, got {value!r}")
     if positive and v <= 0.0:
         raise ConfigError(src, key, f"must be positive, got {value!r}")
-    if not positive and v < 0.0:
+    if nonneg and v < 0.0:
         raise ConfigError(src, key, f"must not be negative, got {value!r}")
     return v
+
+
+def _number(src: str, key: str, value: Any, *, positive: bool) -> float:
+    return check_number(src, key, value, positive=positive, nonneg=not positive)
 
 
 def check_keys(src: str, prefix: str, table: Mapping[str, Any], allowed: tuple[str, ...],

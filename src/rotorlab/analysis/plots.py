@@ -38,27 +38,23 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
         plt.close(fig)
         paths.append(path)
 
-    fig, axs = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
-    for j, lab in enumerate(("x", "y", "z")):
-        axs[j].plot(t, pos[:, j], label=lab)
-        axs[j].plot(t, ref[:, L.R_POS0 + j], "--", label=lab + " ref")
-        axs[j].set_ylabel(f"{lab} [m]")
-        axs[j].legend(loc="best", fontsize=8)
-        axs[j].grid(True, alpha=0.3)
-    axs[0].set_title(f"{name}: position (NED)")
-    axs[-1].set_xlabel("t [s]")
-    save(fig, "position.png")
+    def against_reference(values: np.ndarray, refs: np.ndarray, labels: tuple[str, ...],
+                          unit: str, title: str, fname: str) -> None:
+        fig, axs = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
+        for j, lab in enumerate(labels):
+            axs[j].plot(t, values[:, j], label=lab)
+            axs[j].plot(t, refs[:, j], "--", label=lab + " ref")
+            axs[j].set_ylabel(f"{lab} [{unit}]")
+            axs[j].legend(loc="best", fontsize=8)
+            axs[j].grid(True, alpha=0.3)
+        axs[0].set_title(f"{name}: {title}")
+        axs[-1].set_xlabel("t [s]")
+        save(fig, fname)
 
-    fig, axs = plt.subplots(3, 1, figsize=(7, 6), sharex=True)
-    for j, lab in enumerate(("phi", "theta", "psi")):
-        axs[j].plot(t, eul[:, j], label=lab)
-        axs[j].plot(t, np.degrees(ref[:, L.R_ATT0 + j]), "--", label=lab + " ref")
-        axs[j].set_ylabel(f"{lab} [deg]")
-        axs[j].legend(loc="best", fontsize=8)
-        axs[j].grid(True, alpha=0.3)
-    axs[0].set_title(f"{name}: attitude (Euler ZYX)")
-    axs[-1].set_xlabel("t [s]")
-    save(fig, "attitude.png")
+    against_reference(pos, ref[:, L.R_POS0:L.R_POS0 + 3], ("x", "y", "z"), "m",
+                      "position (NED)", "position.png")
+    against_reference(eul, np.degrees(ref[:, L.R_ATT0:L.R_ATT0 + 3]), ("phi", "theta", "psi"),
+                      "deg", "attitude (Euler ZYX)", "attitude.png")
 
     tilting = result.scenario.vehicle.tilt_max > 0.0
     fig, axs = plt.subplots(2 if tilting else 1, 1, figsize=(7, 5 if tilting else 3),

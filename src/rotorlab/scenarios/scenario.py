@@ -24,8 +24,8 @@ from .. import layout as L
 from ..control.lqr import LQRConfig
 from ..control.smc import SMC_MODES, SMCConfig, SMCGains
 from ..errors import ConfigError
-from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, pack,
-                      preset_dict, vehicle_from_dict)
+from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, check_number,
+                      pack, preset_dict, vehicle_from_dict)
 from ..references import NRP, REFERENCE_KINDS
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
@@ -207,17 +207,7 @@ def load_scenario(name_or_path: str, sets: list[str] | tuple[str, ...] = (),
 # ----------------------------------------------------------------------------- validation
 
 
-def _num(src: str, key: str, v: Any, *, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(src, key, f"must be a number, got {v!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise ConfigError(src, key, f"must be finite, got {v!r}")
-    if positive and x <= 0:
-        raise ConfigError(src, key, f"must be positive, got {v!r}")
-    if nonneg and x < 0:
-        raise ConfigError(src, key, f"must not be negative, got {v!r}")
-    return x
+_num = check_number
 
 
 def _vec(src: str, key: str, v: Any, n: int) -> np.ndarray:

@@ -121,11 +121,11 @@ def test_quat_to_euler_matches_rotorlab():
                                rtol=RTOL, atol=ATOL)
 
 
-@pytest.mark.parametrize("preset", ["paper1", "paper2"])
-@pytest.mark.parametrize("opt", list(OPTIONS))
+@pytest.mark.parametrize("preset,opt", [(p, o) for p in ("paper1", "paper2")
+                                        for o in OPTIONS
+                                        if not (o == "dc_motor" and p == "paper2")])
 def test_derivative_matches_rotorlab(preset, opt):
-    if opt == "dc_motor" and preset == "paper2":
-        pytest.skip("paper2 has no DC motor")
+    # (paper2 has no DC motor: that pair is not a vehicle)
     P = _P(preset, opt)
     rng = np.random.default_rng(zlib.crc32(f"{preset}/{opt}".encode()))
     X, U = _random_states(rng, 64, P)

@@ -277,22 +277,32 @@ def preset_names() -> list[str]:
     return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
 
 
-def preset_dict(name: str) -> tuple[dict[str, Any], str]:
-    """Parsed TOML of a shipped preset or a preset file path, and its source name."""
-    path = Path(name)
-    if name.endswith(".toml") and path.exists():
-        src = str(path)
-        text = path.read_text()
+def read_toml(name_or_path: str, folder: str, what: str, builtin_what: str, file_key: str,
+              builtin_key: str) -> tuple[dict[str, Any], str]:
+    """Parsed TOML of a file path (a name ending in ``.toml`` or an existing path) or of a
+    built-in ``rotorlab/<folder>/<name>.toml``, and its source name for error lines."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError(name_or_path, file_key, f"no such {what} file")
+        src, text = str(path), path.read_text()
     else:
-        res = resources.files("rotorlab") / "presets" / f"{name}.toml"
+        res = resources.files("rotorlab") / folder / f"{name_or_path}.toml"
         if not res.is_file():
-            raise ConfigError(name, "vehicle",
-                              f"no such preset (known: {', '.join(preset_names())})")
-        src, text = f"presets/{name}.toml", res.read_text()
+            known = sorted(p.name[:-5] for p in (resources.files("rotorlab") / folder).iterdir()
+                           if p.name.endswith(".toml"))
+            raise ConfigError(name_or_path, builtin_key,
+                              f"no such {builtin_what} (known: {', '.join(known)})")
+        src, text = f"{folder}/{name_or_path}.toml", res.read_text()
     try:
         return tomllib.loads(text), src
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(src, "(syntax)", str(e)) from None
+
+
+def preset_dict(name: str) -> tuple[dict[str, Any], str]:
+    """Parsed TOML of a shipped preset or a preset file path, and its source name."""
+    return read_toml(name, "presets", "preset", "preset", "vehicle", "vehicle")
 
 
 def load_preset(name: str) -> VehicleParams:

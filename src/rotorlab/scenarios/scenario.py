@@ -25,7 +25,7 @@ from ..control.lqr import LQRConfig
 from ..control.smc import SMC_MODES, SMCConfig, SMCGains
 from ..errors import ConfigError
 from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, check_number,
-                      pack, preset_dict, vehicle_from_dict)
+                      pack, preset_dict, read_toml, vehicle_from_dict)
 from ..references import NRP, REFERENCE_KINDS
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
@@ -115,21 +115,8 @@ def builtin_names() -> list[str]:
 
 
 def _read(name_or_path: str) -> tuple[dict[str, Any], str]:
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ConfigError(name_or_path, "(file)", "no such scenario file")
-        src, text = str(path), path.read_text()
-    else:
-        res = resources.files("rotorlab") / "scenarios" / f"{name_or_path}.toml"
-        if not res.is_file():
-            raise ConfigError(name_or_path, "(scenario)", "no such built-in scenario "
-                              f"(known: {', '.join(builtin_names())})")
-        src, text = f"scenarios/{name_or_path}.toml", res.read_text()
-    try:
-        return tomllib.loads(text), src
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(src, "(syntax)", str(e)) from None
+    return read_toml(name_or_path, "scenarios", "scenario", "built-in scenario", "(file)",
+                     "(scenario)")
 
 
 def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

@@ -75,6 +75,20 @@ def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
 
 
 @jit
+def world_to_body(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
+                  vz: float) -> tuple[float, float, float]:
+    """``R(q)^T v``: a world-frame vector in body axes (quaternion of any norm)."""
+    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    bx = ((qw * qw + qx * qx - qy * qy - qz * qz) * vx + 2.0 * (qx * qy + qw * qz) * vy
+          + 2.0 * (qx * qz - qw * qy) * vz)
+    by = (2.0 * (qx * qy - qw * qz) * vx + (qw * qw - qx * qx + qy * qy - qz * qz) * vy
+          + 2.0 * (qy * qz + qw * qx) * vz)
+    bz = (2.0 * (qx * qz + qw * qy) * vx + 2.0 * (qy * qz - qw * qx) * vy
+          + (qw * qw - qx * qx - qy * qy + qz * qz) * vz)
+    return bx / n2, by / n2, bz / n2
+
+
+@jit
 def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """ZYX Euler angles ``(phi, theta, psi)`` in rad of a quaternion.
 

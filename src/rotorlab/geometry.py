@@ -62,41 +62,34 @@ def layout_geometry(name: str, arm_length: float) -> RotorGeometry:
 
 
 @jit
-def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float, out: np.ndarray) -> None:
-    """Add rotor ``i``'s force and moment (body FRD, N and N m) to ``out[0:6]``.
+def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float) -> tuple[float, float, float,
+                                                                         float, float, float]:
+    """Rotor ``i``'s force and moment ``(Fx, Fy, Fz, Mx, My, Mz)`` (body FRD, N and N m).
 
     ``n_l = n^2 sin(alpha)``, ``n_v = n^2 cos(alpha)`` in rad^2/s^2. This is the single
     place where thrust and drag torque turn into a body wrench.
     """
-    a = P[L.P_ARM_ANGLE0 + i]
-    ca, sa = math.cos(a), math.sin(a)
+    ca, sa = P[L.P_ARM_COS0 + i], P[L.P_ARM_SIN0 + i]
     kf, km, arm = P[L.P_KF], P[L.P_KM], P[L.P_ARM]
     s = P[L.P_SPIN0 + i]
     # rotor-frame vectors [0, n_l, -n_v] (thrust / k_f) and [0, -n_l, n_v] (drag / k_m),
     # rotated by Rz(a): Rz(a) [0, y, z] = [-sa y, ca y, z]
     fx, fy, fz = -sa * kf * n_l, ca * kf * n_l, -kf * n_v
     ox, oy = arm * ca, arm * sa
-    out[0] += fx
-    out[1] += fy
-    out[2] += fz
     # O x F with O = [ox, oy, 0], plus the drag torque
-    out[3] += oy * fz + s * km * (sa * n_l)
-    out[4] += -ox * fz + s * km * (-ca * n_l)
-    out[5] += ox * fy - oy * fx + s * km * n_v
+    return (fx, fy, fz, oy * fz + s * km * (sa * n_l), -ox * fz + s * km * (-ca * n_l),
+            ox * fy - oy * fx + s * km * n_v)
 
 
 @jit
 def _wrench_matrix(P: np.ndarray) -> np.ndarray:
     A = np.zeros((6, 8))
-    col = np.zeros(6)
     for i in range(4):
-        for j in range(2):
-            col[:] = 0.0
-            if j == 0:
-                rotor_wrench(P, i, 1.0, 0.0, col)
-            else:
-                rotor_wrench(P, i, 0.0, 1.0, col)
-            A[:, 2 * i + j] = col
+        col_l = rotor_wrench(P, i, 1.0, 0.0)
+        col_v = rotor_wrench(P, i, 0.0, 1.0)
+        for k in range(6):
+            A[k, 2 * i] = col_l[k]
+            A[k, 2 * i + 1] = col_v[k]
     return A
 
 

@@ -62,6 +62,9 @@ PARAM_NAMES: tuple[str, ...] = (
     # model options (0/1 or an enumeration, stored as floats)
     "opt_small_angle", "opt_rigid_coupling", "opt_gyroscopic", "opt_servo_reaction",
     "opt_rotor_model", "opt_servo_model",
+    # derived by params.pack from the arm angles (the hot loop's trig, computed once)
+    "arm_cos1", "arm_cos2", "arm_cos3", "arm_cos4", "arm_sin1", "arm_sin2", "arm_sin3",
+    "arm_sin4",
 )
 NP = len(PARAM_NAMES)
 (P_MASS, P_G, P_IXX, P_IYY, P_IZZ, P_KF, P_KM, P_ARM, P_JR, P_JA,
@@ -70,7 +73,7 @@ NP = len(PARAM_NAMES)
  P_MB, P_MBETA0, P_MBETA1, P_MBETA2, P_VMAX, P_MKW, P_ROTOR_TAU, P_SERVO_TAU,
  P_SERVO_WN, P_SERVO_ZETA,
  P_SMALL_ANGLE, P_RIGID_COUPLING, P_GYRO, P_SERVO_REACTION,
- P_ROTOR_MODEL, P_SERVO_MODEL) = range(NP)
+ P_ROTOR_MODEL, P_SERVO_MODEL, P_ARM_COS0, _c2, _c3, _c4, P_ARM_SIN0, _n2, _n3, _n4) = range(NP)
 
 # enumerations of the actuator models
 ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2

@@ -152,6 +152,8 @@ def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
     P[L.P_KF], P[L.P_KM], P[L.P_ARM] = vehicle.k_f, vehicle.k_m, g.arm_length
     P[L.P_JR], P[L.P_JA] = vehicle.j_rotor, vehicle.j_tilt
     P[L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4] = g.arm_angles
+    P[L.P_ARM_COS0:L.P_ARM_COS0 + 4] = np.cos(g.arm_angles)
+    P[L.P_ARM_SIN0:L.P_ARM_SIN0 + 4] = np.sin(g.arm_angles)
     P[L.P_SPIN0:L.P_SPIN0 + 4] = g.spins
     P[L.P_NMAX], P[L.P_TILT_MAX] = vehicle.rotor_speed_max, vehicle.tilt_max
     P[L.P_TILT_RATE_MAX] = vehicle.tilt_rate_max

@@ -24,7 +24,7 @@ import scipy.linalg
 
 from .. import layout as L
 from .._jit import jit
-from ..frames import quat_to_rotation
+from ..frames import world_to_body
 from ..models.dynamics import attitude_state
 from .allocation import allocate_tilt, allocation_pinv
 from .common import CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
@@ -115,16 +115,13 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
     m = C[CM_MASS]
     ff = C[C_FF] != 0.0
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
-    s = np.empty(24)  # one scratch: position / attitude errors, U_F, U_M
-    ep, et, uf, um = s[0:6], s[6:12], s[12:15], s[15:18]
-    for k in range(3):
-        ep[2 * k] = x[L.PX + k] - r[L.R_POS0 + k]
-        ep[2 * k + 1] = x[L.VX + k] - r[L.R_VEL0 + k]
-    et[0], et[2] = phi - r[L.R_ATT0], theta - r[L.R_ATT0 + 1]
-    et[4] = (psi - r[L.R_ATT0 + 2] + np.pi) % (2.0 * np.pi) - np.pi
-    et[1] = dphi - r[L.R_ATT_RATE0]
-    et[3] = dtheta - r[L.R_ATT_RATE0 + 1]
-    et[5] = dpsi - r[L.R_ATT_RATE0 + 2]
+    ep = (x[L.PX] - r[L.R_POS0], x[L.VX] - r[L.R_VEL0], x[L.PY] - r[L.R_POS0 + 1],
+          x[L.VY] - r[L.R_VEL0 + 1], x[L.PZ] - r[L.R_POS0 + 2], x[L.VZ] - r[L.R_VEL0 + 2])
+    et = (phi - r[L.R_ATT0], dphi - r[L.R_ATT_RATE0], theta - r[L.R_ATT0 + 1],
+          dtheta - r[L.R_ATT_RATE0 + 1],
+          (psi - r[L.R_ATT0 + 2] + np.pi) % (2.0 * np.pi) - np.pi,
+          dpsi - r[L.R_ATT_RATE0 + 2])
+    uf0 = uf1 = uf2 = 0.0
     for i in range(3):
         a = 0.0
         b = 0.0
@@ -134,16 +131,15 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
         if ff:
             a += m * r[L.R_ACC0 + i]
             b += C[CM_IXX + i] * r[L.R_ATT_ACC0 + i]
-        uf[i] = a
-        um[i] = b
-    uf[2] -= m * C[CM_G]
-    R = quat_to_rotation(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
-    w = s[18:24]
-    for i in range(3):
-        w[i] = R[0, i] * uf[0] + R[1, i] * uf[1] + R[2, i] * uf[2]
-        w[3 + i] = um[i]
-    flags = allocate_tilt(w, C[C_APINV:C_APINV + 48].reshape((8, 6)), C[CM_NMAX],
+        if i == 0:
+            uf0 = a
+        elif i == 1:
+            uf1 = a
+        else:
+            uf2 = a - m * C[CM_G]
+        aux[3 + i] = b   # U_M, body moment
+    aux[0], aux[1], aux[2] = world_to_body(x[L.QW], x[L.QX], x[L.QY], x[L.QZ], uf0, uf1, uf2)
+    flags = allocate_tilt(aux[0:6], C[C_APINV:C_APINV + 48].reshape((8, 6)), C[CM_NMAX],
                           C[CM_TILT_MAX], u)
-    aux[0:6] = w
     aux[6] = flags
     aux[7] = 0.0

@@ -91,9 +91,10 @@ def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
 
 
 @jit
-def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray,
-                    w: np.ndarray) -> None:
-    """Actuator derivatives into ``dx`` and the rotors' action on the body into ``w``.
+def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray,
+                    dx: np.ndarray) -> tuple[float, float, float, float, float, float, float,
+                                             float, float]:
+    """Actuator derivatives into ``dx``; returns the rotors' action on the body ``w``.
 
     ``w[0:3]``: force (FRD, N); ``w[3:6]``: moment without the body-rate part of the
     gyroscopic term (N m); ``w[6:9]``: ``H = sum_i J_p s_i n_i B_R_Ri e_z`` (N m s), so that the
@@ -105,7 +106,7 @@ def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray,
     gyro = P[L.P_GYRO] != 0.0
     react = P[L.P_SERVO_REACTION] != 0.0
     jr, ja = P[L.P_JR], P[L.P_JA]
-    w[:] = 0.0
+    fx = fy = fz = mx = my = mz = hx = hy = hz = 0.0
     for i in range(4):
         dx[L.ROTOR0 + i] = _rotor_rate(x[L.ROTOR0 + i], u[L.CMD_ROTOR0 + i], P, rotor_model)
         rate, dslot, acc = servo_motion(x[L.TILT0 + i], x[L.TILT_RATE0 + i],
@@ -116,24 +117,30 @@ def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray,
         al = x[L.TILT0 + i]
         sal, cal = math.sin(al), math.cos(al)
         n2 = n * n
-        rotor_wrench(P, i, n2 * sal, n2 * cal, w)
+        r = rotor_wrench(P, i, n2 * sal, n2 * cal)
+        fx += r[0]
+        fy += r[1]
+        fz += r[2]
+        mx += r[3]
+        my += r[4]
+        mz += r[5]
         if gyro or react:
-            a = P[L.P_ARM_ANGLE0 + i]
-            ca, sa = math.cos(a), math.sin(a)
+            ca, sa = P[L.P_ARM_COS0 + i], P[L.P_ARM_SIN0 + i]
             # rotor-frame axes in the body: e_x = Rz(a) e_x, e_z = Rz(a) Rx(alpha) e_z
             ezx, ezy, ezz = sa * sal, -ca * sal, cal
             if react:
-                w[3] -= ja * acc * ca
-                w[4] -= ja * acc * sa
+                mx -= ja * acc * ca
+                my -= ja * acc * sa
             if gyro:
                 h = jr * P[L.P_SPIN0 + i] * n
                 # tilt-rate part: h rate (e_x x e_z), e_x = [ca, sa, 0]
-                w[3] += h * rate * (sa * ezz)
-                w[4] += h * rate * (-ca * ezz)
-                w[5] += h * rate * (ca * ezy - sa * ezx)
-                w[6] += h * ezx
-                w[7] += h * ezy
-                w[8] += h * ezz
+                mx += h * rate * (sa * ezz)
+                my += h * rate * (-ca * ezz)
+                mz += h * rate * (ca * ezy - sa * ezx)
+                hx += h * ezx
+                hy += h * ezy
+                hz += h * ezz
+    return fx, fy, fz, mx, my, mz, hx, hy, hz
 
 
 @jit
@@ -141,17 +148,16 @@ def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
                 out: np.ndarray) -> None:
     """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]`` at body
     rate ``omega`` (rad/s), gyroscopic and servo reaction terms included as the options say."""
-    w = np.empty(9)
-    scratch = np.empty(x.shape[0])
-    actuator_wrench(x, u, P, scratch, w)
-    out[0:3] = w[0:3]
+    w = actuator_wrench(x, u, P, np.empty(x.shape[0]))
+    out[0], out[1], out[2] = w[0], w[1], w[2]
     out[3] = w[3] + omega[1] * w[8] - omega[2] * w[7]
     out[4] = w[4] + omega[2] * w[6] - omega[0] * w[8]
     out[5] = w[5] + omega[0] * w[7] - omega[1] * w[6]
 
 
 @jit
-def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: np.ndarray, dx: np.ndarray) -> None:
+def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: tuple[float, ...],
+                          dx: np.ndarray) -> None:
     """Position, velocity, attitude and rate slots of ``dx`` under the rotors' action ``w``
     (see ``actuator_wrench``)."""
     qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
@@ -195,9 +201,7 @@ def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> N
 
     Time-invariant: the command carries all time dependence.
     """
-    w = np.empty(9)
-    actuator_wrench(x, u, P, dx, w)
-    rigid_body_derivative(x, P, w, dx)
+    rigid_body_derivative(x, P, actuator_wrench(x, u, P, dx), dx)
 
 
 @jit

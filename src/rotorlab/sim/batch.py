@@ -9,7 +9,6 @@ step of every vehicle.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,9 +16,9 @@ import numpy as np
 from .. import layout as L
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
-from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS, NLIM, NSUM,
+from .closed_loop import (CONTROLLER_KINDS, NSUM,
                           S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES, run_batch)
-from .simulate import _STATUS_CODES, Status
+from .simulate import _STATUS_CODES, Status, limits_vector
 
 
 @dataclass
@@ -150,9 +149,7 @@ def prepare_batch(scenario: Scenario, n: int | None = None, *,
         C = np.stack([sc.controller.pack(p) for p in P])
     else:
         C = np.tile(sc.controller.pack(P0), (n, 1))
-    limits = np.zeros(NLIM)
-    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
-    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
+    limits = limits_vector(sc)
     every = (sample_every or sc.sample_every) if record == "full" else 0
     return PreparedBatch(X, P, CONTROLLER_KINDS[sc.controller_kind], C,
                          REFERENCE_KINDS[sc.reference_kind], R, sc.dt, sc.n_steps,

@@ -25,11 +25,13 @@ CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQ
 
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
 
-# limits vector
-LIM_FLIP_COS, LIM_OVERSPEED_FAILS = 0, 1
-NLIM = 2
+# limits vector: cosine of the flip limit, 1 if a clipped rotor command ends the run,
+# plant steps between summary samples
+LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY = 0, 1, 2
+NLIM = 3
 
-# summary vector (sampled at every controller update)
+# summary vector: errors and actuator peaks sampled every LIM_SUMMARY_EVERY steps (at a
+# controller update), allocation flags gathered at every controller update
 (S_POS_SQ, S_POS_MAX, S_ATT_SQ, S_ATT_MAX, S_ROTOR_MAX, S_TILT_MAX, S_SAMPLES,
  S_FLAGS) = range(8)
 NSUM = 8
@@ -61,8 +63,7 @@ def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
 
 
 @jit
-def _summarise(x: np.ndarray, r: np.ndarray, aux: np.ndarray, kind: int,
-               summary: np.ndarray) -> None:
+def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
     e2 = 0.0
     for k in range(3):
         e2 += (x[L.PX + k] - r[L.R_POS0 + k]) ** 2
@@ -85,10 +86,6 @@ def _summarise(x: np.ndarray, r: np.ndarray, aux: np.ndarray, kind: int,
         summary[S_ROTOR_MAX] = max(summary[S_ROTOR_MAX], x[L.ROTOR0 + i])
         summary[S_TILT_MAX] = max(summary[S_TILT_MAX], abs(x[L.TILT0 + i]))
     summary[S_SAMPLES] += 1.0
-    if kind == CTRL_LQR:
-        summary[S_FLAGS] = float(int(summary[S_FLAGS]) | int(aux[6]))
-    elif kind == CTRL_SMC:
-        summary[S_FLAGS] = float(int(summary[S_FLAGS]) | int(aux[7]))
 
 
 @jit
@@ -147,6 +144,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     r = np.zeros(L.NR)
     work = np.empty((5, x.shape[0]))
     cap = rec_x.shape[0]
+    summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
     status = STATUS_OK
     k = k0
     while True:
@@ -165,7 +163,9 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                 if not math.isfinite(u[i]):
                     status = STATUS_NONFINITE
             apply_command(x, u, P)
-            _summarise(x, r, aux, ctrl_kind, summary)
+            summary[S_FLAGS] = float(int(summary[S_FLAGS]) | _flags(ctrl_kind, aux))
+            if k % summary_every == 0:
+                _summarise(x, r, summary)
         if do_rec or (status != STATUS_OK and n_rec < cap):
             rec_x[n_rec] = x
             rec_u[n_rec] = u

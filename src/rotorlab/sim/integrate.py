@@ -14,23 +14,17 @@ from ..models.dynamics import actuator_wrench, actuators_frozen, rigid_body_deri
 
 
 @jit
-def _stage(x: np.ndarray, u: np.ndarray, P: np.ndarray, w: np.ndarray, frozen: bool,
-           dx: np.ndarray) -> None:
-    # the plant's derivative (models.dynamics.derivative); with frozen actuators the rotors'
-    # action w and the actuator slots (zero rates) computed at the step's start still hold
-    if not frozen:
-        actuator_wrench(x, u, P, dx, w)
-    rigid_body_derivative(x, P, w, dx)
-
-
-@jit
 def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.ndarray) -> None:
-    """Advance ``x`` in place by ``dt`` seconds. ``work`` is scratch of shape ``(5, NX)``."""
+    """Advance ``x`` in place by ``dt`` seconds. ``work`` is scratch of shape ``(5, NX)``.
+
+    The plant's derivative is ``models.dynamics.derivative``. With ideal actuators (no
+    actuator dynamics) the rotors' action on the body and the (zero) actuator rates are
+    constant over the step: they are computed once, at its start, and reused in every stage.
+    """
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     n = x.shape[0]
-    w = np.empty(9)
     frozen = actuators_frozen(P)
-    actuator_wrench(x, u, P, k1, w)
+    w = actuator_wrench(x, u, P, k1)
     if frozen:
         k2[:] = k1
         k3[:] = k1
@@ -38,13 +32,19 @@ def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.nd
     rigid_body_derivative(x, P, w, k1)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * dt * k1[i]
-    _stage(tmp, u, P, w, frozen, k2)
+    if not frozen:
+        w = actuator_wrench(tmp, u, P, k2)
+    rigid_body_derivative(tmp, P, w, k2)
     for i in range(n):
         tmp[i] = x[i] + 0.5 * dt * k2[i]
-    _stage(tmp, u, P, w, frozen, k3)
+    if not frozen:
+        w = actuator_wrench(tmp, u, P, k3)
+    rigid_body_derivative(tmp, P, w, k3)
     for i in range(n):
         tmp[i] = x[i] + dt * k3[i]
-    _stage(tmp, u, P, w, frozen, k4)
+    if not frozen:
+        w = actuator_wrench(tmp, u, P, k4)
+    rigid_body_derivative(tmp, P, w, k4)
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     nrm = math.sqrt(x[L.QW] ** 2 + x[L.QX] ** 2 + x[L.QY] ** 2 + x[L.QZ] ** 2)

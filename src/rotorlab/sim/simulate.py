@@ -14,7 +14,8 @@ from .. import layout as L
 from ..frames import quat_to_euler
 from ..references import REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
-from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS, NLIM,
+from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS,
+                          LIM_SUMMARY_EVERY, NLIM,
                           NSUM, run_segment)
 
 
@@ -118,6 +119,17 @@ def _progress_bar(total: int) -> Callable[[int], None]:
     return show
 
 
+def limits_vector(sc: Scenario) -> np.ndarray:
+    """The closed loop's limits vector (``closed_loop.LIM_*``) of a scenario. Summary values
+    are sampled at the recording period, on a controller update."""
+    limits = np.zeros(NLIM)
+    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
+    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
+    every = sc.sample_every
+    limits[LIM_SUMMARY_EVERY] = every + (-every) % sc.control_every
+    return limits
+
+
 def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     """Run a scenario in closed loop and return its recorded result.
 
@@ -135,9 +147,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     rec_u = np.zeros((cap, L.NU))
     rec_r = np.zeros((cap, L.NR))
     rec_aux = np.zeros((cap, L.NAUX))
-    limits = np.zeros(NLIM)
-    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
-    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
+    limits = limits_vector(sc)
     summary = np.zeros(NSUM)
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)

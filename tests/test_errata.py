@@ -420,7 +420,7 @@ def test_erratum_p1_eq11_corrected_inversion_recovers_angles_printed_does_not():
 
 def test_erratum_p1_eq11_printed_fails_even_at_rest():
     # velocity terms aside, the printed numerator signs are wrong too
-    phi, theta, psi, U, m, g = 0.2, 0.3, 0.7, 5.0, 0.486, 9.81
+    phi, theta, psi, U, g = 0.2, 0.3, 0.7, 5.0, 9.81
     X = np.array([phi, 0, theta, 0, psi, 0, 0, 0, 0, 0, 0, 0])
     v = paper1_vehicle(asymmetric=False)
     xdd, ydd, zdd = eq9_paper(X, np.array([U, 0, 0, 0]), v)[3:]
@@ -564,7 +564,7 @@ def test_erratum_p1_missing_xy_loops_desired_attitude_inverts_eq19():
     aux = np.zeros(L.NAUX)
     smc.smc_control(x, r, P, C, u, aux)
     phi, theta, psi, dphi, dtheta, dpsi = dynamics.attitude_state(x, P)
-    k_att, _, al_att = cfg.attitude.k, cfg.attitude.q, cfg.attitude.alpha
+    al_att = cfg.attitude.alpha
     # the desired roll and pitch the x/y loops asked for, read back from S = dx - al (xd - x)
     phi_d = phi + (dphi - aux[0]) / al_att
     theta_d = theta + (dtheta - aux[1]) / al_att

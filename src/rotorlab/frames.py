@@ -49,17 +49,22 @@ def euler_to_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
 
 
 @jit
-def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Unit quaternion ``[w, x, y, z]`` of the ZYX Euler angles (rad)."""
+def euler_quat_components(phi: float, theta: float,
+                          psi: float) -> tuple[float, float, float, float]:
+    """``(w, x, y, z)`` of the unit quaternion of the ZYX Euler angles (rad), allocation-free
+    for the kernels."""
     cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
     ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
     cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
-    return np.array([
-        cp * ct * cf + sp * st * sf,
-        cp * ct * sf - sp * st * cf,
-        cp * st * cf + sp * ct * sf,
-        sp * ct * cf - cp * st * sf,
-    ])
+    return (cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
+            cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
+
+
+@jit
+def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
+    """Unit quaternion ``[w, x, y, z]`` of the ZYX Euler angles (rad)."""
+    w, x, y, z = euler_quat_components(phi, theta, psi)
+    return np.array([w, x, y, z])
 
 
 @jit
@@ -72,6 +77,20 @@ def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
         [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
         [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
     ])
+
+
+@jit
+def body_to_world(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
+                  vz: float) -> tuple[float, float, float]:
+    """``R(q) v``: a body-frame vector in world axes (quaternion of any norm)."""
+    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    wx = ((qw * qw + qx * qx - qy * qy - qz * qz) * vx + 2.0 * (qx * qy - qw * qz) * vy
+          + 2.0 * (qx * qz + qw * qy) * vz)
+    wy = (2.0 * (qx * qy + qw * qz) * vx + (qw * qw - qx * qx + qy * qy - qz * qz) * vy
+          + 2.0 * (qy * qz - qw * qx) * vz)
+    wz = (2.0 * (qx * qz - qw * qy) * vx + 2.0 * (qy * qz + qw * qx) * vy
+          + (qw * qw - qx * qx - qy * qy + qz * qz) * vz)
+    return wx / n2, wy / n2, wz / n2
 
 
 @jit

@@ -44,7 +44,7 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit
-from ..frames import body_rates_from_euler_rates, quat_to_euler
+from ..frames import body_rates_from_euler_rates, body_to_world, quat_to_euler
 from ..geometry import rotor_wrench
 
 
@@ -167,17 +167,12 @@ def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: tuple[float, ...],
         bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
     else:
         bp, bq, br = w0, w1, w2
-    nrm2 = qw * qw + qx * qx + qy * qy + qz * qz
-    fx, fy, fz = w[0], w[1], w[2]
-    # R(q) f for a quaternion of any norm (R = rotation / |q|^2 form)
-    m = P[L.P_MASS] * nrm2
+    m = P[L.P_MASS]
+    ax, ay, az = body_to_world(qw, qx, qy, qz, w[0], w[1], w[2])
     dx[L.PX], dx[L.PY], dx[L.PZ] = x[L.VX], x[L.VY], x[L.VZ]
-    dx[L.VX] = ((qw * qw + qx * qx - qy * qy - qz * qz) * fx + 2.0 * (qx * qy - qw * qz) * fy
-                + 2.0 * (qx * qz + qw * qy) * fz) / m
-    dx[L.VY] = (2.0 * (qx * qy + qw * qz) * fx + (qw * qw - qx * qx + qy * qy - qz * qz) * fy
-                + 2.0 * (qy * qz - qw * qx) * fz) / m
-    dx[L.VZ] = (2.0 * (qx * qz - qw * qy) * fx + 2.0 * (qy * qz + qw * qx) * fy
-                + (qw * qw - qx * qx - qy * qy + qz * qz) * fz) / m + P[L.P_G]
+    dx[L.VX] = ax / m
+    dx[L.VY] = ay / m
+    dx[L.VZ] = az / m + P[L.P_G]
     ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
     mx = w[3] + w1 * w[8] - w2 * w[7]
     my = w[4] + w2 * w[6] - w0 * w[8]

@@ -17,6 +17,7 @@ from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
 from ..control.lqr import lqr_control
 from ..control.smc import smc_control
+from ..frames import euler_quat_components
 from ..references import reference
 from .integrate import rk4_step
 
@@ -71,13 +72,7 @@ def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
     summary[S_POS_MAX] = max(summary[S_POS_MAX], math.sqrt(e2))
     qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
     # attitude error: angle of R_ref^T R (rad), independent of the Euler split
-    cr, sr = math.cos(0.5 * r[L.R_ATT0]), math.sin(0.5 * r[L.R_ATT0])
-    ct, st = math.cos(0.5 * r[L.R_ATT0 + 1]), math.sin(0.5 * r[L.R_ATT0 + 1])
-    cp, sp = math.cos(0.5 * r[L.R_ATT0 + 2]), math.sin(0.5 * r[L.R_ATT0 + 2])
-    rw = cp * ct * cr + sp * st * sr
-    rx = cp * ct * sr - sp * st * cr
-    ry = cp * st * cr + sp * ct * sr
-    rz = sp * ct * cr - cp * st * sr
+    rw, rx, ry, rz = euler_quat_components(r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2])
     dot = abs(rw * qw + rx * qx + ry * qy + rz * qz)
     ang = 2.0 * math.acos(min(dot, 1.0))
     summary[S_ATT_SQ] += ang * ang

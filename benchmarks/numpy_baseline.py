@@ -53,7 +53,7 @@ CMD_ROTOR, CMD_TILT = slice(0, 4), slice(4, 8)
 R_POS, R_VEL, R_ACC = slice(0, 3), slice(3, 6), slice(6, 9)
 R_ATT, R_ATT_RATE, R_ATT_ACC = slice(9, 12), slice(12, 15), slice(15, 18)
 
-NP = 45   # the last 8 are the arm angles' cos/sin, derived by rotorlab.params.pack
+NP = 45   # the last 8 are the arm angles' cos/sin, derived by rotorlab.params.derive
 (P_MASS, P_G, P_IXX, P_IYY, P_IZZ, P_KF, P_KM, P_ARM, P_JR, P_JA) = range(10)
 P_ARM_ANGLE, P_SPIN = slice(10, 14), slice(14, 18)
 (P_NMAX, P_TILT_MAX, P_TILT_RATE_MAX, P_MB, P_MBETA0, P_MBETA1, P_MBETA2, P_VMAX, P_MKW,

@@ -254,7 +254,7 @@ def _rl_closed_loop(X0, P, kind, C, pos_ref, att_ref, dt, n_steps, flip_cos, ove
     summ = np.zeros((B, CL.NSUM))
     status = np.zeros(B, dtype=np.int64)
     steps = np.zeros(B, dtype=np.int64)
-    limits = np.array([flip_cos, float(overspeed)])
+    limits = np.array([flip_cos, float(overspeed), 1.0])   # summary at every step
     for b in range(B):
         Rp = np.zeros(NRP)
         Rp[0:3] = pos_ref[b] if np.ndim(pos_ref) == 2 else pos_ref

@@ -39,3 +39,8 @@ numba.config.CACHE_DIR = cache_dir()
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 """Decorator for scalar kernels (no parallelism, no fast-math: results are bit-for-bit
 the same whether a vehicle runs alone or in a batch)."""
+
+jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+"""``jit`` for small hot functions, inlined into each caller by numba (LLVM does not inline
+across separately compiled functions): no call overhead, no reference counting of the
+arrays passed in. Each call site compiles its own copy, so keep it to a few hot leaves."""

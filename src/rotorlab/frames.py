@@ -83,36 +83,59 @@ def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
 def body_to_world(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
                   vz: float) -> tuple[float, float, float]:
     """``R(q) v``: a body-frame vector in world axes (quaternion of any norm)."""
-    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     wx = ((qw * qw + qx * qx - qy * qy - qz * qz) * vx + 2.0 * (qx * qy - qw * qz) * vy
           + 2.0 * (qx * qz + qw * qy) * vz)
     wy = (2.0 * (qx * qy + qw * qz) * vx + (qw * qw - qx * qx + qy * qy - qz * qz) * vy
           + 2.0 * (qy * qz - qw * qx) * vz)
     wz = (2.0 * (qx * qz - qw * qy) * vx + 2.0 * (qy * qz + qw * qx) * vy
           + (qw * qw - qx * qx - qy * qy + qz * qz) * vz)
-    return wx / n2, wy / n2, wz / n2
+    return wx * s, wy * s, wz * s
 
 
 @jit
 def world_to_body(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
                   vz: float) -> tuple[float, float, float]:
     """``R(q)^T v``: a world-frame vector in body axes (quaternion of any norm)."""
-    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    s = 1.0 / (qw * qw + qx * qx + qy * qy + qz * qz)
     bx = ((qw * qw + qx * qx - qy * qy - qz * qz) * vx + 2.0 * (qx * qy + qw * qz) * vy
           + 2.0 * (qx * qz - qw * qy) * vz)
     by = (2.0 * (qx * qy - qw * qz) * vx + (qw * qw - qx * qx + qy * qy - qz * qz) * vy
           + 2.0 * (qy * qz + qw * qx) * vz)
     bz = (2.0 * (qx * qz + qw * qy) * vx + 2.0 * (qy * qz - qw * qx) * vy
           + (qw * qw - qx * qx - qy * qy + qz * qz) * vz)
-    return bx / n2, by / n2, bz / n2
+    return bx * s, by * s, bz * s
+
+
+@jit
+def wrap_angle(a: float) -> float:
+    """Angle ``a`` (rad) wrapped into ``[-pi, pi)``; an angle already there is returned
+    unchanged."""
+    if -math.pi <= a < math.pi:
+        return a
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @jit
 def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """ZYX Euler angles ``(phi, theta, psi)`` in rad of a quaternion.
 
-    ``theta`` lies in [-pi/2, pi/2]; at +-90 deg pitch (|sin theta| within 1e-14 of 1) roll and yaw are
-    not separable: roll is returned as 0 and yaw carries their combination.
+    ``theta`` lies in [-pi/2, pi/2]; at +-90 deg pitch (|sin theta| within 1e-14 of 1) roll
+    and yaw are not separable: roll is returned as 0 and yaw carries their combination.
+    """
+    e = quat_to_euler_trig(qw, qx, qy, qz)
+    return e[0], e[1], e[2]
+
+
+@jit
+def quat_to_euler_trig(qw: float, qx: float, qy: float,
+                       qz: float) -> tuple[float, float, float, float, float, float, float]:
+    """``quat_to_euler`` with the sines and cosines of roll and pitch:
+    ``(phi, theta, psi, sin phi, cos phi, sin theta, cos theta)``.
+
+    The trig comes from the rotation matrix, not from trig functions:
+    ``R32 = cos theta sin phi``, ``R33 = cos theta cos phi``, ``R31 = -sin theta``, so
+    ``cos theta = hypot(R32, R33)`` (>= 0 on [-pi/2, pi/2]).
     """
     nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     w, x, y, z = qw / nrm, qx / nrm, qy / nrm, qz / nrm
@@ -122,12 +145,16 @@ def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, fl
         # in yaw, roll zero, so the angles still describe the same rotation
         theta = math.copysign(0.5 * math.pi, s)
         psi = -2.0 * math.atan2(x, w) if s > 0.0 else 2.0 * math.atan2(x, w)
-        psi = (psi + math.pi) % (2.0 * math.pi) - math.pi
-        return 0.0, theta, psi
-    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+        return 0.0, theta, wrap_angle(psi), 0.0, 1.0, math.copysign(1.0, s), 0.0
+    r32 = 2.0 * (w * x + y * z)
+    r33 = 1.0 - 2.0 * (x * x + y * y)
+    phi = math.atan2(r32, r33)
     theta = math.asin(s)
     psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return phi, theta, psi
+    ct = math.sqrt(r32 * r32 + r33 * r33)
+    if ct > 0.0:
+        return phi, theta, psi, r32 / ct, r33 / ct, s, ct
+    return phi, theta, psi, 0.0, 1.0, s, ct
 
 
 @jit

@@ -35,6 +35,8 @@ WX, WY, WZ = 10, 11, 12
 ROTOR0 = 13
 TILT0 = 17
 TILT_RATE0 = 21
+RIGID_END = ROTOR0
+"""Slots ``0:RIGID_END`` are the rigid body's (position, velocity, attitude, rates)."""
 
 STATE_NAMES: tuple[str, ...] = (
     "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
@@ -62,7 +64,7 @@ PARAM_NAMES: tuple[str, ...] = (
     # model options (0/1 or an enumeration, stored as floats)
     "opt_small_angle", "opt_rigid_coupling", "opt_gyroscopic", "opt_servo_reaction",
     "opt_rotor_model", "opt_servo_model",
-    # derived by params.pack from the arm angles (the hot loop's trig, computed once)
+    # derived by params.derive from the arm angles (the hot loop's trig, computed once)
     "arm_cos1", "arm_cos2", "arm_cos3", "arm_cos4", "arm_sin1", "arm_sin2", "arm_sin3",
     "arm_sin4",
 )
@@ -74,6 +76,8 @@ NP = len(PARAM_NAMES)
  P_SERVO_WN, P_SERVO_ZETA,
  P_SMALL_ANGLE, P_RIGID_COUPLING, P_GYRO, P_SERVO_REACTION,
  P_ROTOR_MODEL, P_SERVO_MODEL, P_ARM_COS0, _c2, _c3, _c4, P_ARM_SIN0, _n2, _n3, _n4) = range(NP)
+DERIVED0 = P_ARM_COS0
+"""Slots ``DERIVED0:NP`` are computed from the others by ``params.derive``."""
 
 # enumerations of the actuator models
 ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2

@@ -152,8 +152,6 @@ def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
     P[L.P_KF], P[L.P_KM], P[L.P_ARM] = vehicle.k_f, vehicle.k_m, g.arm_length
     P[L.P_JR], P[L.P_JA] = vehicle.j_rotor, vehicle.j_tilt
     P[L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4] = g.arm_angles
-    P[L.P_ARM_COS0:L.P_ARM_COS0 + 4] = np.cos(g.arm_angles)
-    P[L.P_ARM_SIN0:L.P_ARM_SIN0 + 4] = np.sin(g.arm_angles)
     P[L.P_SPIN0:L.P_SPIN0 + 4] = g.spins
     P[L.P_NMAX], P[L.P_TILT_MAX] = vehicle.rotor_speed_max, vehicle.tilt_max
     P[L.P_TILT_RATE_MAX] = vehicle.tilt_rate_max
@@ -170,6 +168,16 @@ def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
     P[L.P_SERVO_REACTION] = float(model.servo_reaction)
     P[L.P_ROTOR_MODEL] = L.ROTOR_MODELS[model.rotor_model]
     P[L.P_SERVO_MODEL] = L.SERVO_MODELS[model.servo_model]
+    return derive(P)
+
+
+def derive(P: np.ndarray) -> np.ndarray:
+    """Fill the derived slots (``layout.DERIVED0:NP``) of a packed parameter vector or of
+    each row of a ``(B, NP)`` array, in place, from the arm angles: their cosines and sines,
+    so the hot loop needs no trig for them. Returns ``P``."""
+    a = P[..., L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4]
+    P[..., L.P_ARM_COS0:L.P_ARM_COS0 + 4] = np.cos(a)
+    P[..., L.P_ARM_SIN0:L.P_ARM_SIN0 + 4] = np.sin(a)
     return P
 
 

@@ -36,7 +36,8 @@ NRP = 12
 @jit
 def reference(t: float, kind: int, Rp: np.ndarray, out: np.ndarray) -> None:
     """Evaluate the reference at time ``t`` (s) into ``out`` (length ``NR``)."""
-    out[:] = 0.0
+    for k in range(L.NR):
+        out[k] = 0.0
     for k in range(3):
         out[L.R_POS0 + k] = Rp[k]
         out[L.R_ATT0 + k] = Rp[3 + k]

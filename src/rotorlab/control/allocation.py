@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit
+from .._jit import jit, jit_inline
 from ..geometry import conventional_mixer, wrench_matrix
 
 FLAG_NO_THRUST = 1
@@ -47,17 +47,27 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
     """Rotor speeds and tilts for body wrench ``w`` (FRD, N and N m) into command ``u``,
     within the rotor speed limit ``nmax`` (rad/s) and tilt limit ``amax`` (rad).
 
-    Returns the flags (``FLAG_*``); the commands are always finite.
+    ``A_pinv`` is the 8x6 pseudo-inverse. Returns the flags (``FLAG_*``); the commands are
+    always finite.
     """
+    return tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], np.ascontiguousarray(A_pinv).ravel(),
+                         0, nmax, amax, u)
+
+
+@jit_inline
+def tilt_commands(fx: float, fy: float, fz: float, mx: float, my: float, mz: float,
+                  A: np.ndarray, a0: int, nmax: float, amax: float, u: np.ndarray) -> int:
+    """``allocate_tilt`` for the kernels: the wrench as scalars and ``A^+`` stored row-major
+    in ``A[a0:a0 + 48]`` (inside a controller vector), so the hot loop makes no array views."""
     flags = 0
-    if w[2] >= 0.0:
+    if fz >= 0.0:
         flags |= FLAG_NO_THRUST
     for i in range(4):
-        nl = 0.0
-        nv = 0.0
-        for k in range(6):
-            nl += A_pinv[2 * i, k] * w[k]
-            nv += A_pinv[2 * i + 1, k] * w[k]
+        j = a0 + 12 * i
+        nl = (A[j] * fx + A[j + 1] * fy + A[j + 2] * fz + A[j + 3] * mx + A[j + 4] * my
+              + A[j + 5] * mz)
+        nv = (A[j + 6] * fx + A[j + 7] * fy + A[j + 8] * fz + A[j + 9] * mx + A[j + 10] * my
+              + A[j + 11] * mz)
         n = math.sqrt(math.sqrt(nl * nl + nv * nv))
         a = math.atan2(nl, nv)
         if n > nmax:
@@ -78,12 +88,21 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
 def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.ndarray,
                      nmax: float, u: np.ndarray) -> int:
     """Rotor speeds (at most ``nmax``, rad/s) for total thrust (N) and FRD moments (N m),
-    tilts zero; returns flags."""
+    tilts zero; ``M_inv`` is the 4x4 inverse mixer. Returns flags."""
+    return rotor_commands(thrust, mx, my, mz, np.ascontiguousarray(M_inv).ravel(), 0, nmax, u)
+
+
+@jit_inline
+def rotor_commands(thrust: float, mx: float, my: float, mz: float, M: np.ndarray, m0: int,
+                   nmax: float, u: np.ndarray) -> int:
+    """``mix_conventional`` for the kernels, the inverse mixer row-major in
+    ``M[m0:m0 + 16]``."""
     flags = 0
     if thrust <= 0.0:
         flags |= FLAG_NO_THRUST
     for i in range(4):
-        n2 = M_inv[i, 0] * thrust + M_inv[i, 1] * mx + M_inv[i, 2] * my + M_inv[i, 3] * mz
+        j = m0 + 4 * i
+        n2 = M[j] * thrust + M[j + 1] * mx + M[j + 2] * my + M[j + 3] * mz
         if n2 < 0.0:
             n2 = 0.0
             flags |= FLAG_ROTOR_FLOOR

@@ -24,9 +24,9 @@ import scipy.linalg
 
 from .. import layout as L
 from .._jit import jit
-from ..frames import world_to_body
+from ..frames import world_to_body, wrap_angle
 from ..models.dynamics import attitude_state
-from .allocation import allocate_tilt, allocation_pinv
+from .allocation import allocation_pinv, tilt_commands
 from .common import CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
 
 C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
@@ -119,9 +119,10 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
           x[L.VY] - r[L.R_VEL0 + 1], x[L.PZ] - r[L.R_POS0 + 2], x[L.VZ] - r[L.R_VEL0 + 2])
     et = (phi - r[L.R_ATT0], dphi - r[L.R_ATT_RATE0], theta - r[L.R_ATT0 + 1],
           dtheta - r[L.R_ATT_RATE0 + 1],
-          (psi - r[L.R_ATT0 + 2] + np.pi) % (2.0 * np.pi) - np.pi,
+          wrap_angle(psi - r[L.R_ATT0 + 2]),
           dpsi - r[L.R_ATT_RATE0 + 2])
     uf0 = uf1 = uf2 = 0.0
+    um0 = um1 = um2 = 0.0
     for i in range(3):
         a = 0.0
         b = 0.0
@@ -132,14 +133,14 @@ def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
             a += m * r[L.R_ACC0 + i]
             b += C[CM_IXX + i] * r[L.R_ATT_ACC0 + i]
         if i == 0:
-            uf0 = a
+            uf0, um0 = a, b
         elif i == 1:
-            uf1 = a
+            uf1, um1 = a, b
         else:
-            uf2 = a - m * C[CM_G]
-        aux[3 + i] = b   # U_M, body moment
-    aux[0], aux[1], aux[2] = world_to_body(x[L.QW], x[L.QX], x[L.QY], x[L.QZ], uf0, uf1, uf2)
-    flags = allocate_tilt(aux[0:6], C[C_APINV:C_APINV + 48].reshape((8, 6)), C[CM_NMAX],
-                          C[CM_TILT_MAX], u)
+            uf2, um2 = a - m * C[CM_G], b
+    # U_F in body axes; U_M is the body moment
+    fx, fy, fz = world_to_body(x[L.QW], x[L.QX], x[L.QY], x[L.QZ], uf0, uf1, uf2)
+    flags = tilt_commands(fx, fy, fz, um0, um1, um2, C, C_APINV, C[CM_NMAX], C[CM_TILT_MAX], u)
+    aux[0], aux[1], aux[2], aux[3], aux[4], aux[5] = fx, fy, fz, um0, um1, um2
     aux[6] = flags
     aux[7] = 0.0

@@ -37,8 +37,9 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit
+from ..frames import wrap_angle
 from ..models.dynamics import attitude_state
-from .allocation import mix_conventional, mixer_inverse
+from .allocation import mixer_inverse, rotor_commands
 from .common import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, new_vector
 
 # controller parameter vector (shared length NC with every controller)
@@ -100,7 +101,7 @@ def sliding_axis(x: float, dx: float, xd: float, dxd: float, ddxd: float, k: flo
     """One axis of the backstepping SMC: ``(a, S, V)`` (see the module docstring)."""
     z1 = xd - x
     if wrap:
-        z1 = (z1 + math.pi) % (2.0 * math.pi) - math.pi
+        z1 = wrap_angle(z1)
     s = dx - dxd - alpha * z1
     a = -q * _sat(s, eps) - k * s + ddxd + alpha * (dxd - dx)
     return a, s, 0.5 * z1 * z1 + 0.5 * s * s
@@ -159,8 +160,7 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
     mx = ixx * aphi - dtheta * dpsi * (iyy - izz)
     my = iyy * ath - dphi * dpsi * (izz - ixx)
     mz = izz * aps - dphi * dtheta * (ixx - iyy)
-    flags = mix_conventional(thrust, mx, my, mz, C[C_MINV:C_MINV + 16].reshape((4, 4)),
-                             C[CM_NMAX], u)
+    flags = rotor_commands(thrust, mx, my, mz, C, C_MINV, C[CM_NMAX], u)
     aux[0], aux[1], aux[2] = sphi_, sth_, sps
     aux[3], aux[4], aux[5] = sx, sy, sz
     aux[6] = v_total

@@ -43,8 +43,9 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit
-from ..frames import body_rates_from_euler_rates, body_to_world, quat_to_euler
+from .._jit import jit, jit_inline
+from ..frames import (body_rates_from_euler_rates, body_to_world, quat_to_euler,
+                      quat_to_euler_trig)
 from ..geometry import rotor_wrench
 
 
@@ -155,7 +156,7 @@ def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
     out[5] = w[5] + omega[0] * w[7] - omega[1] * w[6]
 
 
-@jit
+@jit_inline
 def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: tuple[float, ...],
                           dx: np.ndarray) -> None:
     """Position, velocity, attitude and rate slots of ``dx`` under the rotors' action ``w``
@@ -206,7 +207,7 @@ def actuators_frozen(P: np.ndarray) -> bool:
     return int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL and int(P[L.P_SERVO_MODEL]) == L.SERVO_IDEAL
 
 
-@jit
+@jit_inline
 def attitude_state(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float, float,
                                                            float]:
     """Euler angles (rad) and Euler rates (rad/s) of state ``x``, as controllers see them.
@@ -214,14 +215,12 @@ def attitude_state(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, f
     Full variant: ``dTheta/dt = W(phi, theta) omega``. Simplified variant: the rate slots
     hold the Euler rates already.
     """
-    phi, theta, psi = quat_to_euler(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
+    phi, theta, psi, sf, cf, st, ct = quat_to_euler_trig(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
     p, q, r = x[L.WX], x[L.WY], x[L.WZ]
     if P[L.P_SMALL_ANGLE] != 0.0:
         return phi, theta, psi, p, q, r
-    sf, cf = math.sin(phi), math.cos(phi)
-    ct = math.cos(theta)
     if abs(ct) < 1e-9:
         ct = 1e-9 if ct >= 0.0 else -1e-9
-    tt = math.sin(theta) / ct
+    tt = st / ct
     return (phi, theta, psi, p + sf * tt * q + cf * tt * r, cf * q - sf * r,
             (sf * q + cf * r) / ct)

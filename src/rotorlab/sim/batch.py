@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout as L
+from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import (CONTROLLER_KINDS, NSUM,
@@ -143,7 +144,7 @@ def prepare_batch(scenario: Scenario, n: int | None = None, *,
         raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
     P0 = sc.params
     X = _rows(x0, sc.x0, n, L.NX, "x0")
-    P = _rows(params, P0, n, L.NP, "params")
+    P = derive(_rows(params, P0, n, L.NP, "params").copy())   # never change the caller's
     R = _rows(references, sc.reference, n, NRP, "references")
     if redesign:
         C = np.stack([sc.controller.pack(p) for p in P])

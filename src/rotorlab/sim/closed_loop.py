@@ -19,7 +19,7 @@ from ..control.lqr import lqr_control
 from ..control.smc import smc_control
 from ..frames import euler_quat_components
 from ..references import reference
-from .integrate import rk4_step
+from .integrate import rk4_advance
 
 CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = 0, 1, 2
 CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQR}
@@ -137,7 +137,8 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     command between calls, ``n_rec`` counts samples already in ``rec_*`` (the sample at
     ``k0 > 0`` was taken by the previous segment)."""
     r = np.zeros(L.NR)
-    work = np.empty((5, x.shape[0]))
+    k1, k2, k3, k4, tmp = (np.empty(L.NX), np.empty(L.NX), np.empty(L.NX), np.empty(L.NX),
+                           np.empty(L.NX))
     cap = rec_x.shape[0]
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
     status = STATUS_OK
@@ -169,7 +170,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
             n_rec += 1
         if status != STATUS_OK or k >= n_steps:
             break
-        rk4_step(x, u, P, dt, work)
+        rk4_advance(x, u, P, dt, k1, k2, k3, k4, tmp)
         k += 1
         status = _check(x, P, limits)
         if status != STATUS_OK:

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit
+from .._jit import jit, jit_inline
 from ..models.dynamics import actuator_wrench, actuators_frozen, rigid_body_derivative
 
 
@@ -19,38 +19,53 @@ def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.nd
 
     The plant's derivative is ``models.dynamics.derivative``. With ideal actuators (no
     actuator dynamics) the rotors' action on the body and the (zero) actuator rates are
-    constant over the step: they are computed once, at its start, and reused in every stage.
+    constant over the step: they are computed once, at its start, and reused in every stage,
+    and the actuator slots (zero derivative) are left as they are.
     """
-    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
-    n = x.shape[0]
-    frozen = actuators_frozen(P)
+    rk4_advance(x, u, P, dt, work[0], work[1], work[2], work[3], work[4])
+
+
+@jit_inline
+def rk4_advance(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, k1: np.ndarray,
+                k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, tmp: np.ndarray) -> None:
+    """``rk4_step`` for the kernels, with five scratch arrays of length ``NX`` (the hot
+    loop allocates them once and makes no views)."""
     w = actuator_wrench(x, u, P, k1)
-    if frozen:
-        k2[:] = k1
-        k3[:] = k1
-        k4[:] = k1
-    rigid_body_derivative(x, P, w, k1)
-    for i in range(n):
-        tmp[i] = x[i] + 0.5 * dt * k1[i]
-    if not frozen:
-        w = actuator_wrench(tmp, u, P, k2)
-    rigid_body_derivative(tmp, P, w, k2)
-    for i in range(n):
-        tmp[i] = x[i] + 0.5 * dt * k2[i]
-    if not frozen:
-        w = actuator_wrench(tmp, u, P, k3)
-    rigid_body_derivative(tmp, P, w, k3)
-    for i in range(n):
-        tmp[i] = x[i] + dt * k3[i]
-    if not frozen:
-        w = actuator_wrench(tmp, u, P, k4)
-    rigid_body_derivative(tmp, P, w, k4)
-    for i in range(n):
-        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if actuators_frozen(P):
+        _stages(x, P, w, dt, k1, k2, k3, k4, tmp, L.RIGID_END, False, u)
+    else:
+        _stages(x, P, w, dt, k1, k2, k3, k4, tmp, L.NX, True, u)
     nrm = math.sqrt(x[L.QW] ** 2 + x[L.QX] ** 2 + x[L.QY] ** 2 + x[L.QZ] ** 2)
     if nrm > 0.0:
         for i in range(L.QW, L.QZ + 1):
             x[i] /= nrm
+
+
+@jit_inline
+def _stages(x: np.ndarray, P: np.ndarray, w: tuple[float, ...], dt: float, k1: np.ndarray,
+            k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, tmp: np.ndarray, n: int,
+            actuated: bool, u: np.ndarray) -> None:
+    # slots 0:n are integrated; inlined at both call sites of rk4_step, so n is a constant
+    # there (loops of known length compile far better: no vector loads of just-stored
+    # scalars)
+    rigid_body_derivative(x, P, w, k1)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k1[i]
+    if actuated:
+        w = actuator_wrench(tmp, u, P, k2)
+    rigid_body_derivative(tmp, P, w, k2)
+    for i in range(n):
+        tmp[i] = x[i] + 0.5 * dt * k2[i]
+    if actuated:
+        w = actuator_wrench(tmp, u, P, k3)
+    rigid_body_derivative(tmp, P, w, k3)
+    for i in range(n):
+        tmp[i] = x[i] + dt * k3[i]
+    if actuated:
+        w = actuator_wrench(tmp, u, P, k4)
+    rigid_body_derivative(tmp, P, w, k4)
+    for i in range(n):
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 def integrate_open_loop(x0: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,

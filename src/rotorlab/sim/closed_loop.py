@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit
+from .._jit import jit, jit_inline
 from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
 from ..control.lqr import lqr_control
@@ -38,7 +38,7 @@ NLIM = 3
 NSUM = 8
 
 
-@jit
+@jit_inline
 def control_step(kind: int, x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray,
                  u: np.ndarray, aux: np.ndarray) -> None:
     """Run controller ``kind`` once: write command ``u`` and diagnostics ``aux``."""
@@ -51,7 +51,7 @@ def control_step(kind: int, x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.n
         aux[:] = 0.0
 
 
-@jit
+@jit_inline
 def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
     """Ideal actuators reach their command at once: write it into the state."""
     if int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL:
@@ -63,7 +63,7 @@ def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
             x[L.TILT_RATE0 + i] = 0.0
 
 
-@jit
+@jit_inline
 def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
     e2 = 0.0
     for k in range(3):
@@ -83,7 +83,7 @@ def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
     summary[S_SAMPLES] += 1.0
 
 
-@jit
+@jit_inline
 def _flags(kind: int, aux: np.ndarray) -> int:
     if kind == CTRL_LQR:
         return int(aux[6])
@@ -92,7 +92,7 @@ def _flags(kind: int, aux: np.ndarray) -> int:
     return 0
 
 
-@jit
+@jit_inline
 def _check(x: np.ndarray, P: np.ndarray, limits: np.ndarray) -> int:
     for i in range(x.shape[0]):
         if not math.isfinite(x[i]):

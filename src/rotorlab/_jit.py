@@ -36,11 +36,20 @@ def cache_dir() -> str:
 
 numba.config.CACHE_DIR = cache_dir()
 
-jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-"""Decorator for scalar kernels (no parallelism, no fast-math: results are bit-for-bit
-the same whether a vehicle runs alone or in a batch)."""
+jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
+"""Decorator for scalar kernels: no parallelism, no fast-math (results are bit-for-bit the
+same whether a vehicle runs alone or in a batch), and no numba runtime (NRT). Without the
+runtime a kernel cannot allocate arrays, and it does no reference counting of the arrays it
+handles: with the runtime, the atomic increments and decrements of array reference counts
+took a third of the closed loop's time (perf, one thread) and contended between threads.
+Callers allocate (``jit_alloc``) and pass arrays in."""
 
-jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False,
+                        inline="always")
 """``jit`` for small hot functions, inlined into each caller by numba (LLVM does not inline
-across separately compiled functions): no call overhead, no reference counting of the
-arrays passed in. Each call site compiles its own copy, so keep it to a few hot leaves."""
+across separately compiled functions), so no call overhead. Each call site compiles its own
+copy, so keep it to a few hot leaves."""
+
+jit_alloc = numba.njit(cache=True, nogil=True, error_model="numpy")
+"""``jit`` with the numba runtime, for kernels that allocate arrays; keep them out of the
+per-step path."""

@@ -11,31 +11,31 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_alloc
 
 
-@jit
+@jit_alloc
 def rot_x(a: float) -> np.ndarray:
     """Elementary rotation about x by ``a`` rad (active, right-handed)."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-@jit
+@jit_alloc
 def rot_y(a: float) -> np.ndarray:
     """Elementary rotation about y by ``a`` rad."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-@jit
+@jit_alloc
 def rot_z(a: float) -> np.ndarray:
     """Elementary rotation about z by ``a`` rad."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-@jit
+@jit_alloc
 def euler_to_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
     """``R_world_from_body = Rz(psi) Ry(theta) Rx(phi)`` (paper 1 eq. 5, corrected)."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -60,14 +60,14 @@ def euler_quat_components(phi: float, theta: float,
             cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
 
 
-@jit
+@jit_alloc
 def euler_to_quat(phi: float, theta: float, psi: float) -> np.ndarray:
     """Unit quaternion ``[w, x, y, z]`` of the ZYX Euler angles (rad)."""
     w, x, y, z = euler_quat_components(phi, theta, psi)
     return np.array([w, x, y, z])
 
 
-@jit
+@jit_alloc
 def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
     """Rotation matrix (body to world) of a quaternion; the quaternion is normalised first."""
     nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
@@ -157,7 +157,7 @@ def quat_to_euler_trig(qw: float, qx: float, qy: float,
     return phi, theta, psi, 0.0, 1.0, s, ct
 
 
-@jit
+@jit_alloc
 def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
     """``W(phi, theta)`` with ``d(phi, theta, psi)/dt = W omega`` (CONVENTIONS.md)."""
     cf, sf = math.cos(phi), math.sin(phi)
@@ -181,7 +181,7 @@ def body_rates_from_euler_rates(phi: float, theta: float, dphi: float, dtheta: f
     return p, q, r
 
 
-@jit
+@jit_alloc
 def skew(a: np.ndarray) -> np.ndarray:
     """``S(a)`` with ``S(a) b = a x b`` (paper 1 eq. 6, corrected)."""
     return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])

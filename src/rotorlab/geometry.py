@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout as L
-from ._jit import jit
+from ._jit import jit, jit_alloc
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float) -> tuple[float, 
             ox * fy - oy * fx + s * km * n_v)
 
 
-@jit
+@jit_alloc
 def _wrench_matrix(P: np.ndarray) -> np.ndarray:
     A = np.zeros((6, 8))
     for i in range(4):

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_inline
+from .._jit import jit, jit_alloc, jit_inline
 from ..geometry import conventional_mixer, wrench_matrix
 
 FLAG_NO_THRUST = 1
@@ -41,7 +41,7 @@ def mixer_inverse(P: np.ndarray) -> np.ndarray:
     return np.linalg.inv(conventional_mixer(P))
 
 
-@jit
+@jit_alloc
 def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
                   u: np.ndarray) -> int:
     """Rotor speeds and tilts for body wrench ``w`` (FRD, N and N m) into command ``u``,
@@ -84,7 +84,7 @@ def tilt_commands(fx: float, fy: float, fz: float, mx: float, my: float, mz: flo
     return flags
 
 
-@jit
+@jit_alloc
 def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.ndarray,
                      nmax: float, u: np.ndarray) -> int:
     """Rotor speeds (at most ``nmax``, rad/s) for total thrust (N) and FRD moments (N m),

@@ -43,7 +43,7 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_inline
+from .._jit import jit, jit_alloc, jit_inline
 from ..frames import (body_rates_from_euler_rates, body_to_world, quat_to_euler,
                       quat_to_euler_trig)
 from ..geometry import rotor_wrench
@@ -144,7 +144,7 @@ def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray,
     return fx, fy, fz, mx, my, mz, hx, hy, hz
 
 
-@jit
+@jit_alloc
 def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
                 out: np.ndarray) -> None:
     """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]`` at body

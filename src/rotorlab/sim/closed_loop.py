@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_inline
+from .._jit import jit, jit_alloc, jit_inline
 from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
 from ..control.lqr import lqr_control
@@ -47,8 +47,10 @@ def control_step(kind: int, x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.n
     elif kind == CTRL_LQR:
         lqr_control(x, r, P, C, u, aux)
     else:
-        u[:] = C[0:L.NU]
-        aux[:] = 0.0
+        for i in range(L.NU):
+            u[i] = C[i]
+        for i in range(L.NAUX):
+            aux[i] = 0.0
 
 
 @jit_inline
@@ -107,7 +109,7 @@ def _check(x: np.ndarray, P: np.ndarray, limits: np.ndarray) -> int:
     return STATUS_OK
 
 
-@jit
+@jit_alloc
 def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                     ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
                     ctrl_every: int, rec_every: int, limits: np.ndarray,
@@ -121,9 +123,26 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     """
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
+    r = np.zeros(L.NR)
+    work = np.zeros((5, L.NX))
     summary[:] = 0.0
     return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, ctrl_every,
-                       rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux)
+                       rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux,
+                       r, work)
+
+
+@jit_inline
+def _record(n: int, x: np.ndarray, u: np.ndarray, r: np.ndarray, aux: np.ndarray,
+            rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+            rec_aux: np.ndarray) -> None:
+    for i in range(L.NX):
+        rec_x[n, i] = x[i]
+    for i in range(L.NU):
+        rec_u[n, i] = u[i]
+    for i in range(L.NR):
+        rec_r[n, i] = r[i]
+    for i in range(L.NAUX):
+        rec_aux[n, i] = aux[i]
 
 
 @jit
@@ -132,13 +151,12 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                 ctrl_every: int, rec_every: int, limits: np.ndarray,
                 rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
                 rec_aux: np.ndarray, n_rec: int, summary: np.ndarray, u: np.ndarray,
-                aux: np.ndarray) -> tuple[int, int, int]:
+                aux: np.ndarray, r: np.ndarray, work: np.ndarray) -> tuple[int, int, int]:
     """Steps ``k0 .. n_steps`` of ``run_closed_loop``, resumable: ``u``/``aux`` hold the
     command between calls, ``n_rec`` counts samples already in ``rec_*`` (the sample at
-    ``k0 > 0`` was taken by the previous segment)."""
-    r = np.zeros(L.NR)
-    k1, k2, k3, k4, tmp = (np.empty(L.NX), np.empty(L.NX), np.empty(L.NX), np.empty(L.NX),
-                           np.empty(L.NX))
+    ``k0 > 0`` was taken by the previous segment). ``r`` (``NR``) and ``work``
+    (``(5, NX)``) are scratch: this kernel allocates nothing."""
+    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     cap = rec_x.shape[0]
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
     status = STATUS_OK
@@ -163,10 +181,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
             if k % summary_every == 0:
                 _summarise(x, r, summary)
         if do_rec or (status != STATUS_OK and n_rec < cap):
-            rec_x[n_rec] = x
-            rec_u[n_rec] = u
-            rec_r[n_rec] = r
-            rec_aux[n_rec] = aux
+            _record(n_rec, x, u, r, aux, rec_x, rec_u, rec_r, rec_aux)
             n_rec += 1
         if status != STATUS_OK or k >= n_steps:
             break
@@ -176,10 +191,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
         if status != STATUS_OK:
             if n_rec < cap:
                 reference(k * dt, ref_kind, Rp, r)
-                rec_x[n_rec] = x
-                rec_u[n_rec] = u
-                rec_r[n_rec] = r
-                rec_aux[n_rec] = aux
+                _record(n_rec, x, u, r, aux, rec_x, rec_u, rec_r, rec_aux)
                 n_rec += 1
             break
     return status, k, n_rec

@@ -151,6 +151,8 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     summary = np.zeros(NSUM)
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
+    r = np.zeros(L.NR)
+    work = np.zeros((5, L.NX))
     x = sc.x0.copy()
     if progress is None:
         progress = sys.stdout.isatty()
@@ -163,7 +165,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
         end = min(k + chunk, n_steps)
         code, k, n_rec = run_segment(x, P, kind, C, ref_kind, sc.reference, sc.dt, k, end,
                                      sc.control_every, sc.sample_every, limits, rec_x, rec_u,
-                                     rec_r, rec_aux, n_rec, summary, u, aux)
+                                     rec_r, rec_aux, n_rec, summary, u, aux, r, work)
         if show is not None:
             show(k)
         if code != 0 or k >= n_steps:

@@ -65,16 +65,28 @@ def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
             x[L.TILT_RATE0 + i] = 0.0
 
 
+NWORK = 6
+"""Rows of the closed loop's scratch array ``work`` (``(NWORK, NX)``): RK4 stages 0-3, the
+RK4 stage state 4, and row 5 caching the reference attitude's quaternion for the summary
+(``[phi, theta, psi, qw, qx, qy, qz]`` of the last reference attitude seen; ``qw = 0``
+marks it empty)."""
+
+
 @jit_inline
-def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
+def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray, cache: np.ndarray) -> None:
     e2 = 0.0
     for k in range(3):
         e2 += (x[L.PX + k] - r[L.R_POS0 + k]) ** 2
     summary[S_POS_SQ] += e2
     summary[S_POS_MAX] = max(summary[S_POS_MAX], math.sqrt(e2))
     qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
-    # attitude error: angle of R_ref^T R (rad), independent of the Euler split
-    rw, rx, ry, rz = euler_quat_components(r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2])
+    # attitude error: angle of R_ref^T R (rad), independent of the Euler split; the
+    # reference's quaternion is recomputed only when its attitude changes
+    a0, a1, a2 = r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2]
+    if cache[3] == 0.0 or cache[0] != a0 or cache[1] != a1 or cache[2] != a2:
+        cache[0], cache[1], cache[2] = a0, a1, a2
+        cache[3], cache[4], cache[5], cache[6] = euler_quat_components(a0, a1, a2)
+    rw, rx, ry, rz = cache[3], cache[4], cache[5], cache[6]
     dot = abs(rw * qw + rx * qx + ry * qy + rz * qz)
     ang = 2.0 * math.acos(min(dot, 1.0))
     summary[S_ATT_SQ] += ang * ang
@@ -124,7 +136,7 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
     r = np.zeros(L.NR)
-    work = np.zeros((5, L.NX))
+    work = np.zeros((NWORK, L.NX))
     summary[:] = 0.0
     return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, ctrl_every,
                        rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux,
@@ -155,7 +167,8 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     """Steps ``k0 .. n_steps`` of ``run_closed_loop``, resumable: ``u``/``aux`` hold the
     command between calls, ``n_rec`` counts samples already in ``rec_*`` (the sample at
     ``k0 > 0`` was taken by the previous segment). ``r`` (``NR``) and ``work``
-    (``(5, NX)``) are scratch: this kernel allocates nothing."""
+    (``(NWORK, NX)``, zeroed before the first segment) are scratch: this kernel allocates
+    nothing."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
     cap = rec_x.shape[0]
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
@@ -179,7 +192,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
             apply_command(x, u, P)
             summary[S_FLAGS] = float(int(summary[S_FLAGS]) | _flags(ctrl_kind, aux))
             if k % summary_every == 0:
-                _summarise(x, r, summary)
+                _summarise(x, r, summary, work[5])
         if do_rec or (status != STATUS_OK and n_rec < cap):
             _record(n_rec, x, u, r, aux, rec_x, rec_u, rec_r, rec_aux)
             n_rec += 1

@@ -16,7 +16,7 @@ from ..references import REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS,
                           LIM_SUMMARY_EVERY, NLIM,
-                          NSUM, run_segment)
+                          NSUM, NWORK, run_segment)
 
 
 class Status(enum.Enum):
@@ -152,7 +152,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
     r = np.zeros(L.NR)
-    work = np.zeros((5, L.NX))
+    work = np.zeros((NWORK, L.NX))
     x = sc.x0.copy()
     if progress is None:
         progress = sys.stdout.isatty()

@@ -69,7 +69,7 @@ def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
         s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
         job = prepare_batch(s, b, references=random_targets(s, b, rng))
         job.run()  # compile / warm
-        return b * n / _best(job.run, 3 if b < 10000 else 1)
+        return b * n / _best(job.run, 3)
 
     def numpy_rate(b: int, n: int) -> float:
         X0 = np.tile(sc.x0, (b, 1))
@@ -91,7 +91,7 @@ def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
                     alt_gains=(ctrl.altitude.k, ctrl.altitude.q, ctrl.altitude.alpha),
                     xy_gains=(ctrl.xy.k, ctrl.xy.q, ctrl.xy.alpha),
                     boundary_layer=ctrl.boundary_layer, max_tilt=ctrl.max_tilt)
-        return b * n / _best(run, 2 if b < 10000 else 1)
+        return b * n / _best(run, 2)
 
     n1, nb1 = steps["single"]
     single = prepare_batch(sc.with_values(duration=n1 * sc.dt), 1)
@@ -114,14 +114,25 @@ def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
 
 _MEMORY_CHILD = """
 import resource, sys, numpy as np
+def peak_mb():
+    # VmHWM: this program's own peak resident set. ru_maxrss is no good here: Linux carries
+    # it over from the parent through fork and exec, so it reports the bench's own peak.
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import simulate_batch, random_targets
 sc = load_scenario(sys.argv[1], duration=float(sys.argv[2]))
 simulate_batch(sc, 2)
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = peak_mb()
 b = simulate_batch(sc, 10000, references=random_targets(sc, 10000, np.random.default_rng(0)))
-after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(before / 1024.0, after / 1024.0, int(b.ok.sum()))
+after = peak_mb()
+print(before, after, int(b.ok.sum()))
 """
 
 

@@ -45,7 +45,7 @@ def rk4_advance(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, k1: np.n
 def _stages(x: np.ndarray, P: np.ndarray, w: tuple[float, ...], dt: float, k1: np.ndarray,
             k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, tmp: np.ndarray, n: int,
             actuated: bool, u: np.ndarray) -> None:
-    # slots 0:n are integrated; inlined at both call sites of rk4_step, so n is a constant
+    # slots 0:n are integrated; inlined at both call sites in rk4_advance, so n is a constant
     # there (loops of known length compile far better: no vector loads of just-stored
     # scalars)
     rigid_body_derivative(x, P, w, k1)

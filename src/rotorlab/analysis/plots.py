@@ -45,7 +45,7 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
             axs[j].plot(t, values[:, j], label=lab)
             axs[j].plot(t, refs[:, j], "--", label=lab + " ref")
             axs[j].set_ylabel(f"{lab} [{unit}]")
-            axs[j].legend(loc="best", fontsize=8)
+            axs[j].legend(loc="upper right", fontsize=8)
             axs[j].grid(True, alpha=0.3)
         axs[0].set_title(f"{name}: {title}")
         axs[-1].set_xlabel("t [s]")
@@ -62,14 +62,14 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
     for i in range(4):
         axs[0, 0].plot(t, result.x[:, L.ROTOR0 + i], label=f"n{i + 1}")
     axs[0, 0].set_ylabel("rotor speed [rad/s]")
-    axs[0, 0].legend(loc="best", fontsize=8, ncol=4)
+    axs[0, 0].legend(loc="upper right", fontsize=8, ncol=4)
     axs[0, 0].grid(True, alpha=0.3)
     axs[0, 0].set_title(f"{name}: actuators")
     if tilting:
         for i in range(4):
             axs[1, 0].plot(t, np.degrees(result.x[:, L.TILT0 + i]), label=f"alpha{i + 1}")
         axs[1, 0].set_ylabel("tilt [deg]")
-        axs[1, 0].legend(loc="best", fontsize=8, ncol=4)
+        axs[1, 0].legend(loc="upper right", fontsize=8, ncol=4)
         axs[1, 0].grid(True, alpha=0.3)
     axs[-1, 0].set_xlabel("t [s]")
     save(fig, "rotors.png")
@@ -82,7 +82,7 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
     ax.set_xlabel("x north [m]")
     ax.set_ylabel("y east [m]")
     ax.set_zlabel("altitude -z [m]")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"{name}: 3D path")
     save(fig, "path3d.png")
 
@@ -97,7 +97,7 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
         axs[1].plot(t, aerr[:, j], label=f"e_{lab}")
     axs[1].set_ylabel("attitude error [deg]")
     for a in axs:
-        a.legend(loc="best", fontsize=8, ncol=3)
+        a.legend(loc="upper right", fontsize=8, ncol=3)
         a.grid(True, alpha=0.3)
     axs[0].set_title(f"{name}: tracking errors")
     axs[-1].set_xlabel("t [s]")

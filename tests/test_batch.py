@@ -7,7 +7,7 @@ from rotorlab import layout as L
 from rotorlab.models.dynamics import derivative
 from rotorlab.params import ModelOptions, load_preset, pack
 from rotorlab.scenarios.scenario import load_scenario
-from rotorlab.sim.batch import perturbed_params, random_targets, simulate_batch
+from rotorlab.sim.batch import perturbed_params, prepare_batch, random_targets, simulate_batch
 from rotorlab.sim.integrate import rk4_step
 from rotorlab.sim.simulate import simulate
 
@@ -37,6 +37,26 @@ def test_batch_redesign_equals_single_runs_of_each_vehicle():
         alone = simulate(sc.with_values(**{"vehicle_overrides.mass": float(P[b, L.P_MASS])}),
                          progress=False)
         np.testing.assert_allclose(batch.x[b], alone.x, rtol=0, atol=1e-12)
+
+
+def test_batch_refreshes_derived_parameters_without_touching_the_callers_array():
+    """Per-vehicle parameters with changed arm angles: the batch fills the derived slots
+    (arm cosines and sines) from them, and the caller's array stays as given."""
+    sc = load_scenario("tilt-stabilize", duration=0.2)
+    P = np.tile(sc.params, (2, 1))
+    P[1, L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4] += np.radians(45.0)
+    given = P.copy()
+    job = prepare_batch(sc, params=P)
+    np.testing.assert_array_equal(P, given)
+    for b in range(2):
+        a = P[b, L.P_ARM_ANGLE0:L.P_ARM_ANGLE0 + 4]
+        np.testing.assert_allclose(job.P[b, L.P_ARM_COS0:L.P_ARM_COS0 + 4], np.cos(a),
+                                   atol=1e-15)
+        np.testing.assert_allclose(job.P[b, L.P_ARM_SIN0:L.P_ARM_SIN0 + 4], np.sin(a),
+                                   atol=1e-15)
+    # the rotated vehicle flies its own geometry: under the plus-layout design it differs
+    res = job.run()
+    assert np.abs(res.final_state[0] - res.final_state[1]).max() > 1e-6
 
 
 def test_summary_batch_keeps_no_trajectory_and_bounded_memory():

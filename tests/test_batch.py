@@ -97,3 +97,39 @@ def test_rk4_with_frozen_ideal_actuators_equals_generic_rk4_on_the_derivative():
     np.testing.assert_allclose(y, ref, rtol=0, atol=1e-13)
     # and a tilt-rate that changes within the step would not be frozen
     assert np.any(k1[L.WX:L.WZ + 1] != k4[L.WX:L.WZ + 1])
+
+
+@pytest.mark.parametrize("name", ["tilt-stabilize", "smc-waypoint-motor"])
+def test_run_in_segments_records_the_same_trajectory_as_in_one_go(name, capsys):
+    """``simulate(progress=True)`` runs the kernel in segments to draw its bar; every sample,
+    at segment boundaries too, is taken after that step's controller update, as in one go."""
+    sc = load_scenario(name, duration=2.0)
+    whole = simulate(sc, progress=False)
+    parts = simulate(sc, progress=True)
+    capsys.readouterr()
+    np.testing.assert_array_equal(parts.t, whole.t)
+    for a, b in ((parts.x, whole.x), (parts.u, whole.u), (parts.r, whole.r),
+                 (parts.aux, whole.aux)):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(parts.summary, whole.summary)
+
+
+def test_closed_loop_kernel_rejects_arrays_of_the_wrong_shape():
+    """The kernels do no bounds checking; their entry point checks what it is given."""
+    from rotorlab.sim import closed_loop as CL
+
+    sc = load_scenario("tilt-stabilize", duration=0.01)
+    job = prepare_batch(sc, 1)
+    x, P, C, R = job.X0[0].copy(), job.P[0], job.C[0], job.R[0]
+
+    def run(limits, rec_width=L.NX):
+        return CL.run_closed_loop(x, P, job.ctrl_kind, C, job.ref_kind, R, sc.dt, 5, 1, 1,
+                                  limits, np.zeros((8, rec_width)), np.zeros((8, L.NU)),
+                                  np.zeros((8, L.NR)), np.zeros((8, L.NAUX)),
+                                  np.zeros(CL.NSUM))
+
+    assert run(job.limits)[0] == CL.STATUS_OK
+    with pytest.raises(ValueError, match="limits"):
+        run(job.limits[:2])
+    with pytest.raises(ValueError, match="shape"):
+        run(job.limits, rec_width=L.NX - 1)

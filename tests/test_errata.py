@@ -826,7 +826,7 @@ def _lqr_stabilize(att):
     rx, ru = np.zeros((cap, L.NX)), np.zeros((cap, L.NU))
     rr, ra = np.zeros((cap, L.NR)), np.zeros((cap, L.NAUX))
     summary = np.zeros(CL.NSUM)
-    limits = np.array([math.cos(math.radians(80.0)), 0.0])
+    limits = np.array([math.cos(math.radians(80.0)), 0.0, 1.0])   # summary every step
     status, _, _ = CL.run_closed_loop(x, P, CL.CTRL_LQR, C, REF_SETPOINT, Rp, dt, n, 1, rec,
                                       limits, rx, ru, rr, ra, summary)
     return status, x

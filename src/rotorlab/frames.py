@@ -109,7 +109,8 @@ def world_to_body(qw: float, qx: float, qy: float, qz: float, vx: float, vy: flo
 
 @jit
 def wrap_angle(a: float) -> float:
-    """Angle ``a`` (rad) wrapped into ``[-pi, pi)``; an angle already there is returned
+    """Angle ``a`` (rad) wrapped into ``[-pi, pi]`` (``pi`` only by rounding, for ``a`` just
+    below an odd multiple of ``-pi``); an angle already in ``[-pi, pi)`` is returned
     unchanged."""
     if -math.pi <= a < math.pi:
         return a

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from .. import layout as L
 from .._jit import jit
@@ -54,8 +55,6 @@ def attitude_model(ixx: float, iyy: float, izz: float) -> tuple[np.ndarray, np.n
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> tuple[np.ndarray,
                                                                                  np.ndarray]:
     """Continuous LQR: ``(K, P)`` with ``K = R^-1 B' P`` and ``P`` the CARE solution."""
-    import scipy.linalg  # here, not at import: a batch that needs no design never loads it
-
     P = scipy.linalg.solve_continuous_are(A, B, Q, R)
     K = np.linalg.solve(R, B.T @ P)
     return K, P

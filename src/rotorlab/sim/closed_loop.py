@@ -133,12 +133,19 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     (``rec_every = 0``: record nothing); at a failure the failing state is recorded too.
     ``summary`` is zeroed first. Returns ``(status, steps_done, samples_recorded)``.
     """
+    if limits.shape[0] != NLIM:
+        raise ValueError("limits must have NLIM entries")
+    if (x.shape[0] != L.NX or rec_x.shape[1] != L.NX or rec_u.shape[1] != L.NU
+            or rec_r.shape[1] != L.NR or rec_aux.shape[1] != L.NAUX or summary.shape[0] != NSUM
+            or rec_u.shape[0] < rec_x.shape[0] or rec_r.shape[0] < rec_x.shape[0]
+            or rec_aux.shape[0] < rec_x.shape[0]):
+        raise ValueError("state, recording or summary array of the wrong shape")
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
     r = np.zeros(L.NR)
     work = np.zeros((NWORK, L.NX))
     summary[:] = 0.0
-    return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, ctrl_every,
+    return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, True, ctrl_every,
                        rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux,
                        r, work)
 
@@ -160,13 +167,16 @@ def _record(n: int, x: np.ndarray, u: np.ndarray, r: np.ndarray, aux: np.ndarray
 @jit
 def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                 ref_kind: int, Rp: np.ndarray, dt: float, k0: int, n_steps: int,
-                ctrl_every: int, rec_every: int, limits: np.ndarray,
+                last: bool, ctrl_every: int, rec_every: int, limits: np.ndarray,
                 rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
                 rec_aux: np.ndarray, n_rec: int, summary: np.ndarray, u: np.ndarray,
                 aux: np.ndarray, r: np.ndarray, work: np.ndarray) -> tuple[int, int, int]:
     """Steps ``k0 .. n_steps`` of ``run_closed_loop``, resumable: ``u``/``aux`` hold the
-    command between calls, ``n_rec`` counts samples already in ``rec_*`` (the sample at
-    ``k0 > 0`` was taken by the previous segment). ``r`` (``NR``) and ``work``
+    command between calls, ``n_rec`` counts samples already in ``rec_*``. A sample is taken
+    after the controller update of its step, so the sample at a segment's end ``n_steps`` is
+    taken by the next segment, at its ``k0``; only the run's ``last`` segment records its
+    end. The arrays' shapes are not checked here (``run_closed_loop`` does). ``r`` (``NR``)
+    and ``work``
     (``(NWORK, NX)``, zeroed before the first segment) are scratch: this kernel allocates
     nothing."""
     k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
@@ -178,7 +188,7 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
         t = k * dt
         do_ctrl = (k % ctrl_every == 0) and k < n_steps
         do_rec = (rec_every > 0 and k % rec_every == 0 and n_rec < cap
-                  and (k > k0 or k0 == 0))
+                  and (k < n_steps or last))
         if do_ctrl or do_rec:
             reference(t, ref_kind, Rp, r)
         if do_ctrl:

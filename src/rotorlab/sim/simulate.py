@@ -164,7 +164,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     while True:
         end = min(k + chunk, n_steps)
         code, k, n_rec = run_segment(x, P, kind, C, ref_kind, sc.reference, sc.dt, k, end,
-                                     sc.control_every, sc.sample_every, limits, rec_x, rec_u,
+                                     end == n_steps, sc.control_every, sc.sample_every, limits, rec_x, rec_u,
                                      rec_r, rec_aux, n_rec, summary, u, aux, r, work)
         if show is not None:
             show(k)

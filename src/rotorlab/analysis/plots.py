@@ -33,7 +33,9 @@ def write_figures(result: Any, out_dir: str) -> list[str]:
 
     def save(fig: Any, fname: str) -> None:
         path = os.path.join(out_dir, fname)
-        fig.tight_layout()
+        # fixed margins: tight_layout measures every label with an extra draw (a third of
+        # the plotting time); these fit the labels and titles written here
+        fig.subplots_adjust(left=0.13, right=0.97, bottom=0.09, top=0.93, hspace=0.18)
         fig.savefig(path, dpi=90)
         plt.close(fig)
         paths.append(path)

@@ -18,7 +18,8 @@ from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import (CONTROLLER_KINDS, NSUM,
-                          S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES, run_batch)
+                          S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES, run_batch,
+                          run_batch_serial)
 from .simulate import _STATUS_CODES, Status, limits_vector
 
 
@@ -114,9 +115,10 @@ class PreparedBatch:
         status = np.zeros(n, dtype=np.int64)
         steps = np.zeros(n, dtype=np.int64)
         n_rec = np.zeros(n, dtype=np.int64)
-        run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
-                  self.n_steps, self.control_every, self.sample_every, self.limits, rec_x,
-                  rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+        kernel = run_batch if n > 1 else run_batch_serial
+        kernel(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
+               self.n_steps, self.control_every, self.sample_every, self.limits, rec_x, rec_u,
+               rec_r, rec_aux, summary, status, steps, n_rec)
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
         if self.sample_every:
             m = int(n_rec.max()) if n else 0

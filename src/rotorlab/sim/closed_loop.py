@@ -220,6 +220,20 @@ def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     return status, k, n_rec
 
 
+@jit_alloc
+def _run_vehicle(b: int, X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                 ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int,
+                 rec_every: int, limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
+                 rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
+                 status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
+    s, k, n = run_closed_loop(X[b], P[b], ctrl_kind, C[b], ref_kind, Rp[b], dt, n_steps,
+                              ctrl_every, rec_every, limits, rec_x[b], rec_u[b], rec_r[b],
+                              rec_aux[b], summary[b])
+    status[b] = s
+    steps[b] = k
+    n_rec[b] = n
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
 def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
               Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
@@ -232,9 +246,20 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
     axis to keep only ``summary`` and the final states.
     """
     for b in numba.prange(X.shape[0]):
-        s, k, n = run_closed_loop(X[b], P[b], ctrl_kind, C[b], ref_kind, Rp[b], dt, n_steps,
-                                  ctrl_every, rec_every, limits, rec_x[b], rec_u[b],
-                                  rec_r[b], rec_aux[b], summary[b])
-        status[b] = s
-        steps[b] = k
-        n_rec[b] = n
+        _run_vehicle(b, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every, rec_every,
+                     limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+
+
+@jit_alloc
+def run_batch_serial(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                     ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+                     ctrl_every: int, rec_every: int, limits: np.ndarray,
+                     rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                     rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+                     steps: np.ndarray, n_rec: np.ndarray) -> None:
+    """``run_batch`` on the calling thread. For a single vehicle, handing the work to a
+    worker thread costs more than it saves: through the parallel kernel a 2,000-step run
+    took anywhere from 1.3 to 5.6 ms here (waking the thread), on this thread 1.3 ms."""
+    for b in range(X.shape[0]):
+        _run_vehicle(b, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every, rec_every,
+                     limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)

@@ -1,7 +1,12 @@
 """The compiled closed loop: reference, controller at its own rate (command held between
 updates), plant integrated by RK4, failure checks, recording. One kernel serves one vehicle
 (``run_closed_loop``) and a batch (``run_batch``, which calls it for each vehicle in
-parallel), so a vehicle gives bit-for-bit the same trajectory alone or in a batch.
+parallel; ``run_batch_serial`` on the calling thread), so a vehicle gives bit-for-bit the
+same trajectory alone or in a batch.
+
+The per-step kernels run without numba's runtime (``_jit.jit``): they allocate nothing and
+do no reference counting; ``run_closed_loop`` allocates their scratch and checks the arrays'
+shapes, since the kernels do no bounds checking.
 """
 
 from __future__ import annotations

@@ -206,3 +206,34 @@ def test_rotation_derivative_is_r_times_skew_of_body_rate(phi, theta, psi, omega
     dR = (_rotate(R0, omega, h) - _rotate(R0, omega, -h)) / (2 * h)
     np.testing.assert_allclose(dR, R0 @ frames.skew(omega),
                                atol=1e-8 * (1 + np.linalg.norm(omega)) ** 3)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ROLL, PITCH, YAW, st.floats(0.5, 2.0))
+def test_quat_to_euler_trig_gives_the_sines_and_cosines_of_its_angles(phi, theta, psi, scale):
+    """The roll and pitch trig taken from the rotation matrix equals sin/cos of the angles
+    returned, for quaternions of any norm."""
+    q = scale * frames.euler_to_quat(phi, theta, psi)
+    e = frames.quat_to_euler_trig(*q)
+    assert e[0:3] == frames.quat_to_euler(*q)
+    assert e[3] == pytest.approx(math.sin(e[0]), abs=1e-14)
+    assert e[4] == pytest.approx(math.cos(e[0]), abs=1e-14)
+    assert e[5] == pytest.approx(math.sin(e[1]), abs=1e-14)
+    assert e[6] == pytest.approx(math.cos(e[1]), abs=1e-12)
+
+
+def test_quat_to_euler_trig_at_gimbal_lock():
+    for s in (1.0, -1.0):
+        e = frames.quat_to_euler_trig(*frames.euler_to_quat(0.3, s * math.pi / 2, -0.2))
+        assert e[0] == 0.0 and e[1] == s * math.pi / 2
+        assert (e[3], e[4], e[5], e[6]) == (0.0, 1.0, s, 0.0)
+
+
+@given(st.floats(-50.0, 50.0))
+def test_wrap_angle_keeps_the_angle_and_lands_in_range(a):
+    w = frames.wrap_angle(a)
+    assert -math.pi <= w <= math.pi
+    assert math.sin(w) == pytest.approx(math.sin(a), abs=1e-12)
+    assert math.cos(w) == pytest.approx(math.cos(a), abs=1e-12)
+    if -math.pi <= a < math.pi:
+        assert w == a

@@ -9,36 +9,13 @@ import math
 
 import numpy as np
 import pytest
+from plant_states import deriv, held, state
 
 from rotorlab import frames, params
 from rotorlab import layout as L
-from rotorlab.models import dynamics
 from rotorlab.sim.integrate import integrate_open_loop
 
 RNG_SEED = 7
-
-
-def deriv(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
-    dx = np.zeros(L.NX)
-    dynamics.derivative(np.asarray(x, float), np.asarray(u, float), P, dx)
-    return dx
-
-
-def state(euler=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0), n=(0.0,) * 4, alpha=(0.0,) * 4,
-          pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0)) -> np.ndarray:
-    x = np.zeros(L.NX)
-    x[L.PX:L.PZ + 1] = pos
-    x[L.VX:L.VZ + 1] = vel
-    x[L.QW:L.QZ + 1] = frames.euler_to_quat(*euler)
-    x[L.WX:L.WZ + 1] = omega
-    x[L.ROTOR0:L.ROTOR0 + 4] = n
-    x[L.TILT0:L.TILT0 + 4] = alpha
-    return x
-
-
-def held(x: np.ndarray) -> np.ndarray:
-    """The command that keeps the (ideal) actuators where the state has them."""
-    return np.concatenate([x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4]])
 
 
 def rot(x: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from plant_states import deriv, held, state
 
 from rotorlab import frames, geometry, params
 from rotorlab import layout as L
@@ -26,28 +27,6 @@ from rotorlab.sim.integrate import integrate_open_loop
 RNG_SEED = 1234
 
 # ====================================================================== helpers
-
-
-def deriv(x, u, P):
-    dx = np.zeros(L.NX)
-    dynamics.derivative(np.asarray(x, float), np.asarray(u, float), P, dx)
-    return dx
-
-
-def state(euler=(0.0, 0.0, 0.0), rates=(0.0, 0.0, 0.0), n=(0.0,) * 4, alpha=(0.0,) * 4,
-          pos=(0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0)):
-    x = np.zeros(L.NX)
-    x[L.PX:L.PZ + 1] = pos
-    x[L.VX:L.VZ + 1] = vel
-    x[L.QW:L.QZ + 1] = frames.euler_to_quat(*euler)
-    x[L.WX:L.WZ + 1] = rates
-    x[L.ROTOR0:L.ROTOR0 + 4] = n
-    x[L.TILT0:L.TILT0 + 4] = alpha
-    return x
-
-
-def held(x):
-    return np.concatenate([x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4]])
 
 
 def with_command(x, u):
@@ -185,7 +164,7 @@ def speeds_from_U(U, v):
 def smc_test_state():
     """NED state of the simplified plant: Euler angles and Euler rates, position, velocity.
     Chosen so that theta_dot != psi_dot and sign(S_y) != sign(S_z) (paper frame)."""
-    return state(euler=(0.1, -0.15, 0.2), rates=(0.3, -0.4, 0.5), pos=(0.2, -0.3, -2.9),
+    return state(euler=(0.1, -0.15, 0.2), omega=(0.3, -0.4, 0.5), pos=(0.2, -0.3, -2.9),
                  vel=(0.1, -2.0, 0.3))
 
 
@@ -255,7 +234,7 @@ def test_erratum_p1_eq1_angular_equation_is_driven_by_torque_not_force():
     for _ in range(10):
         n = rng.uniform(150.0, 250.0, 4)
         rates = rng.uniform(-2.0, 2.0, 3)
-        x = state(euler=rng.uniform(-0.3, 0.3, 3), rates=rates, n=n)
+        x = state(euler=rng.uniform(-0.3, 0.3, 3), omega=rates, n=n)
         X = to_paper(x, P)
         Om = X[1:6:2]
         U = eq10_printed(v) @ n ** 2
@@ -372,7 +351,7 @@ def test_erratum_p1_ned_conversion_eq9_in_paper_frame_equals_library_model():
         e = rng.uniform(-0.8, 0.8, 3)
         rates = rng.uniform(-3.0, 3.0, 3)
         n = rng.uniform(100.0, 350.0, 4)
-        x = state(euler=e, rates=rates, n=n, vel=rng.uniform(-3, 3, 3))
+        x = state(euler=e, omega=rates, n=n, vel=rng.uniform(-3, 3, 3))
         X = to_paper(x, P)
         # the half turn about x: x same, y and z negated; roll same, pitch and yaw negated
         np.testing.assert_allclose(X[[0, 2, 4]], [e[0], -e[1], -e[2]], atol=1e-12)
@@ -380,7 +359,7 @@ def test_erratum_p1_ned_conversion_eq9_in_paper_frame_equals_library_model():
         np.testing.assert_allclose(paper_accelerations(deriv(x, held(x), P)),
                                    eq9_paper(X, U, v), rtol=1e-12, atol=1e-12)
     # without the conversion (reading NED numbers as z-up ones) eq. 9 does not match
-    x = state(euler=(0.2, 0.3, 0.4), rates=(0.5, -0.6, 0.7), n=(200.0, 210.0, 190.0, 205.0))
+    x = state(euler=(0.2, 0.3, 0.4), omega=(0.5, -0.6, 0.7), n=(200.0, 210.0, 190.0, 205.0))
     dx = deriv(x, held(x), P)
     raw = np.array([dx[L.WX], dx[L.WY], dx[L.WZ], dx[L.VX], dx[L.VY], dx[L.VZ]])
     X_raw = np.array([0.2, 0.5, 0.3, -0.6, 0.4, 0.7, 0, 0, 0, 0, 0, 0])
@@ -436,7 +415,7 @@ def test_erratum_p1_eq17_second_line_is_dx2_dt_not_x2():
     v = paper1_vehicle()
     P = simplified_plant(v)
     n = np.array([200.0, 215.0, 185.0, 205.0])
-    x = state(euler=(0.1, 0.2, -0.3), rates=(0.4, -0.5, 0.6), n=n)
+    x = state(euler=(0.1, 0.2, -0.3), omega=(0.4, -0.5, 0.6), n=n)
     X = to_paper(x, P)
     U = eq10_printed(v) @ n ** 2
     a1, b1 = (v.iyy - v.izz) / v.ixx, v.arm_length / v.ixx
@@ -450,7 +429,7 @@ def test_erratum_p1_eq18_b3_is_one_over_iz_not_kd_over_iz():
     v = paper1_vehicle()
     P = simplified_plant(v)
     n = np.array([200.0, 215.0, 185.0, 205.0])
-    x = state(euler=(0.1, 0.2, -0.3), rates=(0.4, -0.5, 0.6), n=n)
+    x = state(euler=(0.1, 0.2, -0.3), omega=(0.4, -0.5, 0.6), n=n)
     X = to_paper(x, P)
     U4 = (eq10_printed(v) @ n ** 2)[3]
     a5 = (v.ixx - v.iyy) / v.izz
@@ -557,7 +536,7 @@ def test_erratum_p1_missing_xy_loops_desired_attitude_inverts_eq19():
     P = simplified_plant(v)
     cfg = smc.SMCConfig(mode="position")
     C = cfg.pack(P)
-    x = state(euler=(0.05, -0.03, 0.2), rates=(0.1, 0.05, -0.1), pos=(0.3, -0.2, -2.0),
+    x = state(euler=(0.05, -0.03, 0.2), omega=(0.1, 0.05, -0.1), pos=(0.3, -0.2, -2.0),
               vel=(0.2, -0.1, 0.05), n=(v.hover_rotor_speed,) * 4)
     r = ref_vector()
     u = np.zeros(L.NU)
@@ -641,7 +620,7 @@ def test_erratum_p2_eq12_printed_allocation_matrix_disagrees_with_definitions():
 
 def test_erratum_p2_kinematics_euler_rates_are_w_omega_not_w_domega():
     v, P = p2()
-    x = state(euler=(0.3, -0.4, 0.6), rates=(0.8, -0.5, 0.3), n=(330.0, 350.0, 300.0, 340.0),
+    x = state(euler=(0.3, -0.4, 0.6), omega=(0.8, -0.5, 0.3), n=(330.0, 350.0, 300.0, 340.0),
               alpha=(0.2, -0.1, 0.3, 0.0))
     dx = deriv(x, held(x), P)
     domega = dx[L.WX:L.WZ + 1]
@@ -710,7 +689,7 @@ def test_erratum_p2_eq7_eq8_gyro_spin_signs_follow_eq5():
     v = dataclasses.replace(v, k_f=0.0, k_m=0.0, ixx=0.021, iyy=0.034, izz=0.047)
     P = params.pack(v, params.ModelOptions(gyroscopic=True, rigid_coupling=True))
     I = v.inertia
-    x = state(euler=(0.2, 0.1, -0.4), rates=(0.8, -0.6, 0.5),
+    x = state(euler=(0.2, 0.1, -0.4), omega=(0.8, -0.6, 0.5),
               n=(3000.0, 4000.0, 2500.0, 3500.0), alpha=(0.3, -0.2, 0.1, 0.4))
     w = x[L.WX:L.WZ + 1]
 

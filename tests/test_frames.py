@@ -114,6 +114,20 @@ def test_quat_to_euler_close_to_90_deg_pitch_gives_the_same_rotation():
                                        frames.euler_to_rotation(phi, theta, psi), atol=1e-8)
 
 
+def test_quat_to_euler_pitch_is_exact_close_to_90_deg():
+    # theta = atan2(sin theta, cos theta) from the rotation matrix: to an ulp. The textbook
+    # asin(sin theta) is ill-conditioned there: 1e-6 rad short of lock it is 7e-11 to
+    # 1.8e-10 rad off
+    asin_err = 0.0
+    for phi, psi in ((0.0, 0.0), (0.3, -0.7), (1.2, 2.0)):
+        for theta in (math.pi / 2 - 1e-6, -math.pi / 2 + 1e-6, math.pi / 2 - 1e-4):
+            q = frames.euler_to_quat(phi, theta, psi)
+            assert abs(frames.quat_to_euler(*q)[1] - theta) <= 2.3e-16
+            w, x, y, z = q / np.linalg.norm(q)
+            asin_err = max(asin_err, abs(math.asin(2.0 * (w * y - x * z)) - theta))
+    assert asin_err > 5e-11
+
+
 @pytest.mark.parametrize("q", [
     frames.euler_to_quat(0.3, math.pi / 2, -0.7),
     np.array([0.0, 1.0, 0.0, 1.0]) / math.sqrt(2.0),   # half turn about (1, 0, 1)

@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from ._jit import jit, jit_alloc
+from .elementary import atan2
 
 
 @jit_alloc
@@ -134,7 +135,8 @@ def quat_to_euler_trig(qw: float, qx: float, qy: float,
     """``quat_to_euler`` with the sines and cosines of roll and pitch:
     ``(phi, theta, psi, sin phi, cos phi, sin theta, cos theta)``.
 
-    The trig comes from the rotation matrix, not from trig functions:
+    The trig comes from the rotation matrix, not from trig functions (and the angles from
+    ``elementary.atan2``, inlined):
     ``R32 = cos theta sin phi``, ``R33 = cos theta cos phi``, ``R31 = -sin theta``, so
     ``cos theta = hypot(R32, R33)`` (>= 0 on [-pi/2, pi/2]).
     """
@@ -145,14 +147,14 @@ def quat_to_euler_trig(qw: float, qx: float, qy: float,
         # gimbal lock: only psi - phi (s = +1) or psi + phi (s = -1) is defined; put it all
         # in yaw, roll zero, so the angles still describe the same rotation
         theta = math.copysign(0.5 * math.pi, s)
-        psi = -2.0 * math.atan2(x, w) if s > 0.0 else 2.0 * math.atan2(x, w)
+        psi = -2.0 * atan2(x, w) if s > 0.0 else 2.0 * atan2(x, w)
         return 0.0, theta, wrap_angle(psi), 0.0, 1.0, math.copysign(1.0, s), 0.0
     r32 = 2.0 * (w * x + y * z)
     r33 = 1.0 - 2.0 * (x * x + y * y)
-    phi = math.atan2(r32, r33)
-    theta = math.asin(s)
-    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     ct = math.sqrt(r32 * r32 + r33 * r33)
+    phi = atan2(r32, r33)
+    theta = atan2(s, ct)        # asin(s), but accurate up to the gimbal-lock band
+    psi = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     if ct > 0.0:
         return phi, theta, psi, r32 / ct, r33 / ct, s, ct
     return phi, theta, psi, 0.0, 1.0, s, ct

@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_alloc, jit_inline
+from .._jit import jit_alloc, jit_inline
+from ..elementary import atan2
 from ..geometry import conventional_mixer, wrench_matrix
 
 FLAG_NO_THRUST = 1
@@ -69,7 +70,7 @@ def tilt_commands(fx: float, fy: float, fz: float, mx: float, my: float, mz: flo
         nv = (A[j + 6] * fx + A[j + 7] * fy + A[j + 8] * fz + A[j + 9] * mx + A[j + 10] * my
               + A[j + 11] * mz)
         n = math.sqrt(math.sqrt(nl * nl + nv * nv))
-        a = math.atan2(nl, nv)
+        a = atan2(nl, nv)
         if n > nmax:
             n = nmax
             flags |= FLAG_ROTOR_LIMIT

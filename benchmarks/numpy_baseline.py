@@ -104,8 +104,9 @@ def quat_to_euler(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     q = q / np.sqrt(np.einsum("bi,bi->b", q, q))[:, None]
     w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
     s = 2.0 * (w * y - x * z)
-    phi = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    theta = np.arcsin(np.clip(s, -1.0, 1.0))
+    r32, r33 = 2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)
+    phi = np.arctan2(r32, r33)
+    theta = np.arctan2(s, np.sqrt(r32 * r32 + r33 * r33))
     psi = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
     lock = np.abs(s) >= 1.0 - 1e-14
     if lock.any():
@@ -124,6 +125,17 @@ def euler_to_quat(att: np.ndarray) -> np.ndarray:
     cp, sp = np.cos(h[..., 2]), np.sin(h[..., 2])
     return np.stack((cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
                      cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf), axis=-1)
+
+
+def attitude_error_angle(qref: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Angle (rad, ``(B,)``) of the rotation from ``qref`` (``(4,)`` or ``(B, 4)``) to
+    quaternions ``q`` (``(B, 4)``): ``2 atan2(|e_v|, |e_w|)`` of ``e = qref^* (x) q``."""
+    qref = np.broadcast_to(qref, q.shape)
+    rw, rv = qref[:, 0], qref[:, 1:]
+    qw, qv = q[:, 0], q[:, 1:]
+    ew = rw * qw + np.einsum("bi,bi->b", rv, qv)
+    ev = rw[:, None] * qv - qw[:, None] * rv - np.cross(rv, qv)
+    return 2.0 * np.arctan2(np.sqrt(np.einsum("bi,bi->b", ev, ev)), np.abs(ew))
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -722,9 +734,7 @@ def _run(X0, P, design, R, control, per_vehicle, dt, n_steps, flip_cos, overspee
             e2 = np.einsum("bi,bi->b", X[:, POS] - R[:, R_POS], X[:, POS] - R[:, R_POS])
             summ[:, S_POS_SQ] += e2
             np.fmax(summ[:, S_POS_MAX], np.sqrt(e2), out=summ[:, S_POS_MAX])
-            dot = np.abs(np.einsum("bi,bi->b", np.broadcast_to(qref, (X.shape[0], 4)),
-                                   X[:, QUAT]))
-            ang = 2.0 * np.arccos(np.minimum(dot, 1.0))
+            ang = attitude_error_angle(qref, X[:, QUAT])
             summ[:, S_ATT_SQ] += ang * ang
             np.fmax(summ[:, S_ATT_MAX], ang, out=summ[:, S_ATT_MAX])
             np.fmax(summ[:, S_ROTOR_MAX], np.fmax.reduce(X[:, ROTOR], axis=1),

@@ -1,13 +1,17 @@
 """Batched simulation: one kernel for one vehicle and for many."""
 
+import math
+
 import numpy as np
 import pytest
 
+from rotorlab import frames
 from rotorlab import layout as L
 from rotorlab.models.dynamics import derivative
 from rotorlab.params import ModelOptions, load_preset, pack
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import perturbed_params, prepare_batch, random_targets, simulate_batch
+from rotorlab.sim.closed_loop import NSUM, S_ATT_MAX, _summarise
 from rotorlab.sim.integrate import rk4_step
 from rotorlab.sim.simulate import simulate
 
@@ -133,3 +137,35 @@ def test_closed_loop_kernel_rejects_arrays_of_the_wrong_shape():
         run(job.limits[:2])
     with pytest.raises(ValueError, match="shape"):
         run(job.limits, rec_width=L.NX - 1)
+
+
+def _hamilton(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, av, bw, bv = a[0], a[1:], b[0], b[1:]
+    return np.concatenate([[aw * bw - av @ bv], aw * bv + bw * av + np.cross(av, bv)])
+
+
+def _summary_attitude_error(q: np.ndarray, att_ref: tuple[float, float, float]) -> float:
+    x = np.zeros(L.NX)
+    x[L.QW:L.QZ + 1] = q
+    r = np.zeros(L.NR)
+    r[L.R_ATT0:L.R_ATT0 + 3] = att_ref
+    summary = np.zeros(NSUM)
+    _summarise(x, r, summary, np.zeros(L.NX))
+    return summary[S_ATT_MAX]
+
+
+@pytest.mark.parametrize("att_ref", [(0.0, 0.0, 0.0), (0.3, -0.2, 1.0)])
+def test_summary_attitude_error_is_the_rotation_angle_down_to_tiny_errors(att_ref):
+    axis = np.array([1.0, 2.0, -3.0]) / math.sqrt(14.0)
+    q_ref = frames.euler_to_quat(*att_ref)
+    for angle in (1e-9, 1e-6, 0.7, 2.5):
+        dq = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * axis])
+        q = _hamilton(q_ref, dq)
+        # exact for small errors, where 2 acos(q_ref . q) gives 0 (1e-9) or 4e-5 too much (1e-6)
+        assert _summary_attitude_error(q, att_ref) == pytest.approx(angle, rel=1e-9)
+        # any norm; against the rotation matrices' angle where that is well conditioned
+        assert _summary_attitude_error(1.7 * q, att_ref) == pytest.approx(angle, rel=1e-9)
+        if angle > 0.1:
+            Rr, R = frames.quat_to_rotation(*q_ref), frames.quat_to_rotation(*q)
+            c = (np.trace(Rr.T @ R) - 1.0) / 2.0
+            assert _summary_attitude_error(q, att_ref) == pytest.approx(math.acos(c), rel=1e-12)

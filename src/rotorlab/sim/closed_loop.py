@@ -22,6 +22,7 @@ from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
 from ..control.lqr import lqr_control
 from ..control.smc import smc_control
+from ..elementary import atan2
 from ..frames import euler_quat_components
 from ..references import reference
 from .integrate import rk4_advance
@@ -92,8 +93,13 @@ def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray, cache: np.ndar
         cache[0], cache[1], cache[2] = a0, a1, a2
         cache[3], cache[4], cache[5], cache[6] = euler_quat_components(a0, a1, a2)
     rw, rx, ry, rz = cache[3], cache[4], cache[5], cache[6]
-    dot = abs(rw * qw + rx * qx + ry * qy + rz * qz)
-    ang = 2.0 * math.acos(min(dot, 1.0))
+    # q_ref^* (x) q = [ew, ev]; angle 2 atan2(|ev|, |ew|): exact for small errors, where
+    # 2 acos(ew) loses half the digits, and for a quaternion of any norm
+    ew = rw * qw + rx * qx + ry * qy + rz * qz
+    ex = rw * qx - qw * rx - (ry * qz - rz * qy)
+    ey = rw * qy - qw * ry - (rz * qx - rx * qz)
+    ez = rw * qz - qw * rz - (rx * qy - ry * qx)
+    ang = 2.0 * atan2(math.sqrt(ex * ex + ey * ey + ez * ez), abs(ew))
     summary[S_ATT_SQ] += ang * ang
     summary[S_ATT_MAX] = max(summary[S_ATT_MAX], ang)
     for i in range(4):

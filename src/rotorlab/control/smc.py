@@ -37,6 +37,7 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit
+from ..elementary import atan2
 from ..frames import wrap_angle
 from ..models.dynamics import attitude_state
 from .allocation import mixer_inverse, rotor_commands
@@ -120,7 +121,9 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
     az, sz, vz = sliding_axis(x[L.PZ], x[L.VZ], r[L.R_POS0 + 2], r[L.R_VEL0 + 2],
                               r[L.R_ACC0 + 2], C[C_ALT], C[C_ALT + 1], C[C_ALT + 2], eps,
                               False)
-    cc = math.cos(phi) * math.cos(theta)
+    # cos phi cos theta = R33 = (w^2 - x^2 - y^2 + z^2) / |q|^2, no trig needed
+    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+    cc = (qw * qw - qx * qx - qy * qy + qz * qz) / (qw * qw + qx * qx + qy * qy + qz * qz)
     if cc < 0.1:
         cc = 0.1
     thrust = m * (g - az) / cc
@@ -142,9 +145,11 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
         ux, uy = -m * ax / t_pos, -m * ay / t_pos
         sp, cp = math.sin(psi_d), math.cos(psi_d)
         sphi = min(max(ux * sp - uy * cp, -1.0), 1.0)
-        phi_d = math.asin(sphi)
-        sth = min(max((ux * cp + uy * sp) / math.cos(phi_d), -1.0), 1.0)
-        theta_d = math.asin(sth)
+        cphi = math.sqrt((1.0 - sphi) * (1.0 + sphi))      # cos phi_d >= 0
+        phi_d = atan2(sphi, cphi)                           # asin(sphi)
+        cphi = max(cphi, 6.123233995736766e-17)             # cos(pi/2) in doubles: finite
+        sth = min(max((ux * cp + uy * sp) / cphi, -1.0), 1.0)
+        theta_d = atan2(sth, math.sqrt((1.0 - sth) * (1.0 + sth)))
         lim = C[C_MAX_TILT]
         phi_d = min(max(phi_d, -lim), lim)
         theta_d = min(max(theta_d, -lim), lim)

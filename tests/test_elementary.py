@@ -63,6 +63,16 @@ def test_atan2_within_2_ulp_near_the_axes_diagonals_and_octant_seams():
     assert np.all(got[~nz] == ref[~nz])
 
 
+def test_atan2_within_2_ulp_where_x_plus_y_would_overflow():
+    rng = np.random.default_rng(5)
+    big = np.finfo(float).max
+    y = big * rng.uniform(-1.0, 1.0, 50_000)
+    x = big * rng.uniform(-1.0, 1.0, 50_000)
+    y[:4], x[:4] = [1.7e308, 9e307, 1.5e308, -1.5e308], [1.2e308, 9.1e307, -1.0e308, 1.0e308]
+    ref = np.array([math.atan2(a, b) for a, b in zip(y, x)])
+    assert np.max(_ulps(_atan2_all(y, x), ref)) <= 2.0
+
+
 SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 1.0, -1.0, 1e308, -1e308, math.inf, -math.inf,
            math.nan]
 

@@ -2,13 +2,15 @@
 polynomial, so that the closed loop's angles make no calls into the C library.
 
 Why: perf sampling of a 10,000-vehicle tilt-rotor batch put 22 % of the closed loop's time
-in the C library's ``atan2`` (six calls a step: roll, yaw and the four tilt commands), about
-25 ns a call here against 4-9 ns for this one; numba cannot inline the C function or
-vectorise a loop that calls it. This version is plain arithmetic with selects instead of
+in the C library's ``atan2`` (then six calls a step: roll, yaw and the four tilt commands),
+about 25 ns a call here against 4-9 ns for this one (eight calls a step now: roll, pitch,
+yaw, the four tilt commands and the summary's attitude error); numba cannot inline the C
+function or vectorise a loop that calls it. This version is plain arithmetic with selects instead of
 branches, which LLVM schedules with the rest of the step.
 
-Accuracy: within 2 ulp of the C library's ``atan2`` (tests: ten million arguments over
-twelve decades, and C99's special values: signed zeros, infinities, NaN). The method is the
+Accuracy: within 2 ulp of the C library's ``atan2``, 89 % of results bit-identical (tests:
+about 2.5 million arguments, x over 600 decades, the octant seams, pairs near the largest
+double, and C99's special values: signed zeros, infinities, NaN). The method is the
 rational approximation of Cephes' ``atan`` (S. L. Moshier; relative error 1.8e-16 on
 ``[-0.66, 0.66]``), the argument reduced by octant and by ``(t - 1) / (t + 1)``, the
 octant's multiple of ``pi/4`` added as a two-part constant.
@@ -45,7 +47,8 @@ def atan2(y: float, x: float) -> float:
     # (-0.21, 0]), where atan's polynomial is accurate; mn - mx is exact there (Sterbenz)
     big = (mn >= 0.66 * mx) & (mx > 0.0)
     d = mx if mx > 0.0 else 1.0                 # no 0/0 (both zero: a = 0)
-    a_diag = (mn - mx) / (mn + d)
+    h = 0.5 if mx > 1.0 else 1.0                # exact; keeps mn + mx finite near 1e308
+    a_diag = (mn * h - mx * h) / (mn * h + d * h)
     a_axis = mn / d                             # mx infinite: 0
     a = a_diag if big else a_axis
     a = 0.0 if mn == mx else a                  # also both zero or both infinite

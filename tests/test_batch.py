@@ -161,11 +161,14 @@ def test_summary_attitude_error_is_the_rotation_angle_down_to_tiny_errors(att_re
     for angle in (1e-9, 1e-6, 0.7, 2.5):
         dq = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * axis])
         q = _hamilton(q_ref, dq)
-        # exact for small errors, where 2 acos(q_ref . q) gives 0 (1e-9) or 4e-5 too much (1e-6)
-        assert _summary_attitude_error(q, att_ref) == pytest.approx(angle, rel=1e-9)
+        # to 1e-15 rad (q itself is rounded) also for small errors, where 2 acos(q_ref . q)
+        # gives 0 (1e-9) or 4e-11 rad too much (1e-6)
+        assert _summary_attitude_error(q, att_ref) == pytest.approx(angle, rel=1e-9, abs=1e-15)
         # any norm; against the rotation matrices' angle where that is well conditioned
-        assert _summary_attitude_error(1.7 * q, att_ref) == pytest.approx(angle, rel=1e-9)
+        assert _summary_attitude_error(1.7 * q, att_ref) == pytest.approx(angle, rel=1e-9,
+                                                                          abs=1e-15)
         if angle > 0.1:
             Rr, R = frames.quat_to_rotation(*q_ref), frames.quat_to_rotation(*q)
             c = (np.trace(Rr.T @ R) - 1.0) / 2.0
-            assert _summary_attitude_error(q, att_ref) == pytest.approx(math.acos(c), rel=1e-12)
+            assert (_summary_attitude_error(q, att_ref)
+                    == pytest.approx(math.acos(c), rel=1e-12))

@@ -122,8 +122,8 @@ def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: n
                               r[L.R_ACC0 + 2], C[C_ALT], C[C_ALT + 1], C[C_ALT + 2], eps,
                               False)
     # cos phi cos theta = R33 = (w^2 - x^2 - y^2 + z^2) / |q|^2, no trig needed
-    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
-    cc = (qw * qw - qx * qx - qy * qy + qz * qz) / (qw * qw + qx * qx + qy * qy + qz * qz)
+    q0, q1, q2, q3 = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+    cc = (q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3) / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
     if cc < 0.1:
         cc = 0.1
     thrust = m * (g - az) / cc

@@ -93,8 +93,8 @@ def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray, cache: np.ndar
         cache[0], cache[1], cache[2] = a0, a1, a2
         cache[3], cache[4], cache[5], cache[6] = euler_quat_components(a0, a1, a2)
     rw, rx, ry, rz = cache[3], cache[4], cache[5], cache[6]
-    # q_ref^* (x) q = [ew, ev]; angle 2 atan2(|ev|, |ew|): exact for small errors, where
-    # 2 acos(ew) loses half the digits, and for a quaternion of any norm
+    # q_ref^* (x) q = [ew, ev]; angle 2 atan2(|ev|, |ew|): accurate to about 1e-16 rad for
+    # small errors, where 2 acos(ew) loses half the digits, and for a quaternion of any norm
     ew = rw * qw + rx * qx + ry * qy + rz * qz
     ex = rw * qx - qw * rx - (ry * qz - rz * qy)
     ey = rw * qy - qw * ry - (rz * qx - rx * qz)

@@ -5,15 +5,16 @@ Why: perf sampling of a 10,000-vehicle tilt-rotor batch put 22 % of the closed l
 in the C library's ``atan2`` (then six calls a step: roll, yaw and the four tilt commands),
 about 25 ns a call here against 4-9 ns for this one (eight calls a step now: roll, pitch,
 yaw, the four tilt commands and the summary's attitude error); numba cannot inline the C
-function or vectorise a loop that calls it. This version is plain arithmetic with selects instead of
-branches, which LLVM schedules with the rest of the step.
+function or vectorise a loop that calls it. This version is plain arithmetic with selects
+instead of branches, which LLVM schedules with the rest of the step.
 
 Accuracy: within 2 ulp of the C library's ``atan2``, 89 % of results bit-identical (tests:
 about 2.5 million arguments, x over 600 decades, the octant seams, pairs near the largest
 double, and C99's special values: signed zeros, infinities, NaN). The method is the
 rational approximation of Cephes' ``atan`` (S. L. Moshier; relative error 1.8e-16 on
-``[-0.66, 0.66]``), the argument reduced by octant and by ``(t - 1) / (t + 1)``, the
-octant's multiple of ``pi/4`` added as a two-part constant.
+``[-0.66, 0.66]``), the argument reduced by octant to ``min/max`` of ``|x|, |y|`` or, near
+the diagonal, ``(min - max) / (min + max)``; the octant's multiple of ``pi/4`` is added as a
+two-part constant.
 """
 
 from __future__ import annotations

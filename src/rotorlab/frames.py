@@ -147,7 +147,8 @@ def quat_to_euler_trig(qw: float, qx: float, qy: float,
         # gimbal lock: only psi - phi (s = +1) or psi + phi (s = -1) is defined; put it all
         # in yaw, roll zero, so the angles still describe the same rotation
         theta = math.copysign(0.5 * math.pi, s)
-        psi = -2.0 * atan2(x, w) if s > 0.0 else 2.0 * atan2(x, w)
+        half = 2.0 * atan2(x, w)
+        psi = -half if s > 0.0 else half
         return 0.0, theta, wrap_angle(psi), 0.0, 1.0, math.copysign(1.0, s), 0.0
     r32 = 2.0 * (w * x + y * z)
     r33 = 1.0 - 2.0 * (x * x + y * y)

@@ -11,7 +11,7 @@ from rotorlab.models.dynamics import derivative
 from rotorlab.params import ModelOptions, load_preset, pack
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import perturbed_params, prepare_batch, random_targets, simulate_batch
-from rotorlab.sim.closed_loop import NSUM, S_ATT_MAX, _summarise
+from rotorlab.sim.closed_loop import NSUM, S_ATT_MAX, summary_sample
 from rotorlab.sim.integrate import rk4_step
 from rotorlab.sim.simulate import simulate
 
@@ -97,7 +97,7 @@ def test_rk4_with_frozen_ideal_actuators_equals_generic_rk4_on_the_derivative():
     ref = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     ref[L.QW:L.QZ + 1] /= np.linalg.norm(ref[L.QW:L.QZ + 1])
     y = x.copy()
-    rk4_step(y, u, P, dt, np.empty((5, L.NX)))
+    rk4_step(y, u, P, dt)
     np.testing.assert_allclose(y, ref, rtol=0, atol=1e-13)
     # and a tilt-rate that changes within the step would not be frozen
     assert np.any(k1[L.WX:L.WZ + 1] != k4[L.WX:L.WZ + 1])
@@ -150,7 +150,7 @@ def _summary_attitude_error(q: np.ndarray, att_ref: tuple[float, float, float]) 
     r = np.zeros(L.NR)
     r[L.R_ATT0:L.R_ATT0 + 3] = att_ref
     summary = np.zeros(NSUM)
-    _summarise(x, r, summary, np.zeros(L.NX))
+    summary_sample(x, r, summary)
     return summary[S_ATT_MAX]
 
 
@@ -172,3 +172,56 @@ def test_summary_attitude_error_is_the_rotation_angle_down_to_tiny_errors(att_re
             c = (np.trace(Rr.T @ R) - 1.0) / 2.0
             assert (_summary_attitude_error(q, att_ref)
                     == pytest.approx(math.acos(c), rel=1e-12))
+
+
+def test_failing_vehicles_leave_their_group_and_each_vehicle_matches_its_own_run():
+    # 70 vehicles: a full group of LANES and a partial one; in each, vehicles that fail at
+    # once (non-finite state: at the first control step; upside down: at the first check)
+    # among healthy ones. Every vehicle's status, step count, final state and summary must
+    # be exactly those of its run alone (lanes do not see each other, retired lanes are
+    # not read)
+    sc = load_scenario("tilt-stabilize", duration=0.3)
+    n = L.LANES + 6
+    rng = np.random.default_rng(11)
+    R = random_targets(sc, n, rng, position_spread=1.0)
+    X0 = np.tile(sc.x0, (n, 1))
+    for b in (3, L.LANES + 2):
+        X0[b, L.PX] = np.nan
+    for b in (5, L.LANES + 4):
+        X0[b, L.QW:L.QZ + 1] = [math.cos(math.radians(85)), math.sin(math.radians(85)), 0, 0]
+    batch = simulate_batch(sc, x0=X0, references=R, record="full")
+    assert set(batch.status[[3, L.LANES + 2]]) == {1} and set(batch.status[[5, L.LANES + 4]]) == {3}
+    assert np.sum(batch.ok) == n - 4
+    for b in (2, 3, 4, 5, L.LANES - 1, L.LANES, L.LANES + 2, L.LANES + 4, n - 1):
+        one = simulate_batch(sc, 1, x0=X0[b:b + 1], references=R[b:b + 1], record="full")
+        assert batch.status[b] == one.status[0] and batch.steps[b] == one.steps[0]
+        np.testing.assert_array_equal(batch.final_state[b], one.final_state[0])
+        np.testing.assert_array_equal(batch.summary[b], one.summary[0])
+        k = int(one.n_recorded[0])
+        assert batch.n_recorded[b] == k
+        np.testing.assert_array_equal(batch.x[b, :k], one.x[0, :k])
+
+
+def test_plant_takes_the_c_librarys_trig_for_tilts_beyond_sincos_max():
+    # the lane kernel's polynomial sincos is exact to SINCOS_MAX; beyond it the plant's
+    # fix-up pass must give the same derivative as with math.sin / math.cos
+    from rotorlab.elementary import SINCOS_MAX
+    P = pack(load_preset("paper2"), ModelOptions())
+    x = np.zeros(L.NX)
+    x[L.QW] = 1.0
+    x[L.ROTOR0:L.ROTOR0 + 4] = 400.0
+    tilts = np.array([0.3, 4.0 * SINCOS_MAX, -1e12, 2.5e300])
+    x[L.TILT0:L.TILT0 + 4] = tilts
+    d = np.zeros(L.NX)
+    derivative(x, np.zeros(L.NU), P, d)
+    # the rotors' force in the body from the same tilts with the C library's trig
+    from rotorlab.geometry import wrench_matrix
+    A = wrench_matrix(P)
+    n2 = x[L.ROTOR0:L.ROTOR0 + 4] ** 2
+    N = np.empty(8)
+    N[0::2] = n2 * np.array([math.sin(a) for a in tilts])
+    N[1::2] = n2 * np.array([math.cos(a) for a in tilts])
+    force = (A @ N)[:3]
+    m = P[L.P_MASS]
+    np.testing.assert_allclose(d[L.VX:L.VZ + 1], force / m + [0.0, 0.0, P[L.P_G]],
+                               rtol=1e-13, atol=1e-13)

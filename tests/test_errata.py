@@ -65,7 +65,7 @@ def eq10_printed(v) -> np.ndarray:
 
 def to_paper(x, P):
     """Paper 1's state vector X (eq. 16, z up) from a library state (NED / FRD)."""
-    phi, theta, psi, dphi, dtheta, dpsi = dynamics.attitude_state(x, P)
+    phi, theta, psi, dphi, dtheta, dpsi = dynamics.attitude_of(x, P)
     return np.array([phi, dphi, -theta, -dtheta, -psi, -dpsi,
                      x[L.PX], x[L.VX], -x[L.PY], -x[L.VY], -x[L.PZ], -x[L.VZ]])
 
@@ -542,7 +542,7 @@ def test_erratum_p1_missing_xy_loops_desired_attitude_inverts_eq19():
     u = np.zeros(L.NU)
     aux = np.zeros(L.NAUX)
     smc.smc_control(x, r, P, C, u, aux)
-    phi, theta, psi, dphi, dtheta, dpsi = dynamics.attitude_state(x, P)
+    phi, theta, psi, dphi, dtheta, dpsi = dynamics.attitude_of(x, P)
     al_att = cfg.attitude.alpha
     # the desired roll and pitch the x/y loops asked for, read back from S = dx - al (xd - x)
     phi_d = phi + (dphi - aux[0]) / al_att

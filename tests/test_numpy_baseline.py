@@ -159,9 +159,8 @@ def test_rk4_step_matches_rotorlab(preset, opt):
     X, U = _random_states(np.random.default_rng(3), 32, P, unit=True)
     got = nb.rk4_step(X, U, P, 1e-3)
     want = X.copy()
-    work = np.empty((5, L.NX))
     for b in range(X.shape[0]):
-        rl_rk4_step(want[b], U[b], P, 1e-3, work)
+        rl_rk4_step(want[b], U[b], P, 1e-3)
     np.testing.assert_allclose(got, want, rtol=RTOL, atol=ATOL)
 
 

@@ -14,7 +14,9 @@ import hashlib
 import os
 from pathlib import Path
 
+import llvmlite.binding
 import numba
+import numpy as np
 
 
 def _source_hash() -> str:
@@ -44,12 +46,32 @@ handles: with the runtime, the atomic increments and decrements of array referen
 took a third of the closed loop's time (perf, one thread) and contended between threads.
 Callers allocate (``jit_alloc``) and pass arrays in."""
 
-jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False,
-                        inline="always")
-"""``jit`` for small hot functions, inlined into each caller by numba (LLVM does not inline
-across separately compiled functions), so no call overhead. Each call site compiles its own
-copy, so keep it to a few hot leaves."""
+INLINE_THRESHOLD = 20_000
+"""LLVM's inline threshold while rotorlab compiles (its default, 225, is far too small for a
+control law or the plant's derivative). The per-step kernels are written as one function
+per vehicle and lane (``layout.LANES``) called inside loops over the lanes; only when LLVM
+inlines the whole callee into the loop can it vectorise the loop (several vehicles per SIMD
+instruction) and fold the row offsets, which are compile-time constants at the call site.
+numba's own inlining (``inline="always"``, at its IR level) does the same but did not
+finish on the closed loop (more than 12 CPU minutes and 9.9 GB before it was stopped), so
+rotorlab leaves inlining to LLVM. 20,000 inlines every control law into its lane loop; with
+100,000 LLVM also inlined the whole closed loop into each batch driver: the first batch
+compiled in 177 s instead of 116 s and ran no faster. The setting is process-wide: other
+numba code compiled in the same process is inlined more eagerly too (faster or larger,
+never different results)."""
+llvmlite.binding.set_option("rotorlab", f"-inline-threshold={INLINE_THRESHOLD}")
+
+jit_inline = jit
+"""``jit`` for a function meant to be inlined into its callers by LLVM (see
+``INLINE_THRESHOLD``): the per-lane kernels and the scalar helpers they call."""
 
 jit_alloc = numba.njit(cache=True, nogil=True, error_model="numpy")
 """``jit`` with the numba runtime, for kernels that allocate arrays; keep them out of the
 per-step path."""
+
+uidx = np.uint64
+"""Cast of an index into a group array (``layout.LANES``): ``G[uidx((row + k) * W + l)]``.
+With a signed index numba emits its negative-index wraparound (``i < 0 ? i + n : i``), which
+LLVM does not fold inside the control laws; with it, a loop over the lanes does not
+vectorise (LLVM: "unsafe indirect dependence", or the callee is not inlined). Unsigned, the
+same loops vectorise."""

@@ -127,8 +127,10 @@ def peak_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import simulate_batch, random_targets
+from rotorlab.layout import LANES
 sc = load_scenario(sys.argv[1], duration=float(sys.argv[2]))
-simulate_batch(sc, 2)
+# load the kernel the batch runs (two groups: the parallel one) before measuring "before"
+simulate_batch(load_scenario(sys.argv[1], duration=0.01), 2 * LANES)
 before = peak_mb()
 b = simulate_batch(sc, 10000, references=random_targets(sc, 10000, np.random.default_rng(0)))
 after = peak_mb()

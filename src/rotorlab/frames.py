@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit, jit_alloc
+from ._jit import jit_alloc, jit_inline
 from .elementary import atan2
 
 
@@ -49,7 +49,7 @@ def euler_to_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
     ])
 
 
-@jit
+@jit_inline
 def euler_quat_components(phi: float, theta: float,
                           psi: float) -> tuple[float, float, float, float]:
     """``(w, x, y, z)`` of the unit quaternion of the ZYX Euler angles (rad), allocation-free
@@ -80,7 +80,7 @@ def quat_to_rotation(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
     ])
 
 
-@jit
+@jit_inline
 def body_to_world(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
                   vz: float) -> tuple[float, float, float]:
     """``R(q) v``: a body-frame vector in world axes (quaternion of any norm)."""
@@ -94,7 +94,7 @@ def body_to_world(qw: float, qx: float, qy: float, qz: float, vx: float, vy: flo
     return wx * s, wy * s, wz * s
 
 
-@jit
+@jit_inline
 def world_to_body(qw: float, qx: float, qy: float, qz: float, vx: float, vy: float,
                   vz: float) -> tuple[float, float, float]:
     """``R(q)^T v``: a world-frame vector in body axes (quaternion of any norm)."""
@@ -108,7 +108,7 @@ def world_to_body(qw: float, qx: float, qy: float, qz: float, vx: float, vy: flo
     return bx * s, by * s, bz * s
 
 
-@jit
+@jit_inline
 def wrap_angle(a: float) -> float:
     """Angle ``a`` (rad) wrapped into ``[-pi, pi]`` (``pi`` only by rounding, for ``a`` just
     below an odd multiple of ``-pi``); an angle already in ``[-pi, pi)`` is returned
@@ -118,7 +118,7 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@jit
+@jit_inline
 def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, float, float]:
     """ZYX Euler angles ``(phi, theta, psi)`` in rad of a quaternion.
 
@@ -129,7 +129,7 @@ def quat_to_euler(qw: float, qx: float, qy: float, qz: float) -> tuple[float, fl
     return e[0], e[1], e[2]
 
 
-@jit
+@jit_inline
 def quat_to_euler_trig(qw: float, qx: float, qy: float,
                        qz: float) -> tuple[float, float, float, float, float, float, float]:
     """``quat_to_euler`` with the sines and cosines of roll and pitch:
@@ -173,7 +173,7 @@ def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
     ])
 
 
-@jit
+@jit_inline
 def body_rates_from_euler_rates(phi: float, theta: float, dphi: float, dtheta: float,
                                 dpsi: float) -> tuple[float, float, float]:
     """``omega = W^-1 dTheta`` (paper 1 eq. 3); defined at every attitude."""

@@ -30,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout as L
-from ._jit import jit, jit_alloc
+from ._jit import jit_alloc, jit_inline, uidx
+
+W = L.LANES
 
 
 @dataclass(frozen=True)
@@ -61,17 +63,19 @@ def layout_geometry(name: str, arm_length: float) -> RotorGeometry:
     return RotorGeometry(arm_length, tuple(math.radians(a) for a in angles), spins)  # type: ignore[arg-type]
 
 
-@jit
-def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float) -> tuple[float, float, float,
-                                                                         float, float, float]:
-    """Rotor ``i``'s force and moment ``(Fx, Fy, Fz, Mx, My, Mz)`` (body FRD, N and N m).
+@jit_inline
+def rotor_wrench(G: np.ndarray, l: int, p: int, i: int, n_l: float,
+                 n_v: float) -> tuple[float, float, float, float, float, float]:
+    """Rotor ``i``'s force and moment ``(Fx, Fy, Fz, Mx, My, Mz)`` (body FRD, N and N m) for
+    the vehicle in lane ``l`` whose parameters start at row ``p`` of group array ``G``
+    (``layout.LANES``).
 
     ``n_l = n^2 sin(alpha)``, ``n_v = n^2 cos(alpha)`` in rad^2/s^2. This is the single
     place where thrust and drag torque turn into a body wrench.
     """
-    ca, sa = P[L.P_ARM_COS0 + i], P[L.P_ARM_SIN0 + i]
-    kf, km, arm = P[L.P_KF], P[L.P_KM], P[L.P_ARM]
-    s = P[L.P_SPIN0 + i]
+    ca, sa = G[uidx((p + L.P_ARM_COS0 + i) * W + l)], G[uidx((p + L.P_ARM_SIN0 + i) * W + l)]
+    kf, km, arm = G[uidx((p + L.P_KF) * W + l)], G[uidx((p + L.P_KM) * W + l)], G[uidx((p + L.P_ARM) * W + l)]
+    s = G[uidx((p + L.P_SPIN0 + i) * W + l)]
     # rotor-frame vectors [0, n_l, -n_v] (thrust / k_f) and [0, -n_l, n_v] (drag / k_m),
     # rotated by Rz(a): Rz(a) [0, y, z] = [-sa y, ca y, z]
     fx, fy, fz = -sa * kf * n_l, ca * kf * n_l, -kf * n_v
@@ -83,10 +87,13 @@ def rotor_wrench(P: np.ndarray, i: int, n_l: float, n_v: float) -> tuple[float, 
 
 @jit_alloc
 def _wrench_matrix(P: np.ndarray) -> np.ndarray:
+    G = np.empty(P.shape[0] * W)
+    for k in range(P.shape[0]):
+        G[uidx(k * W)] = P[k]
     A = np.zeros((6, 8))
     for i in range(4):
-        col_l = rotor_wrench(P, i, 1.0, 0.0)
-        col_v = rotor_wrench(P, i, 0.0, 1.0)
+        col_l = rotor_wrench(G, 0, 0, i, 1.0, 0.0)
+        col_v = rotor_wrench(G, 0, 0, i, 0.0, 1.0)
         for k in range(6):
             A[k, 2 * i] = col_l[k]
             A[k, 2 * i + 1] = col_v[k]

@@ -99,3 +99,12 @@ REFERENCE_NAMES: tuple[str, ...] = (
 
 # --- controller diagnostics written beside each command ---------------------------------
 NAUX = 8
+
+# --- groups of vehicles in the compiled kernels -----------------------------------------
+LANES = 64
+"""Vehicles in one group. The per-step kernels keep every vector of a group's vehicles as
+rows of one flat ``float64`` array ``G`` of ``rows * LANES`` entries: element ``k`` of the
+vector whose rows start at row ``v`` is ``G[(v + k) * LANES + l]`` for the vehicle in lane
+``l``. A loop over the lanes then reads consecutive memory in every row, which LLVM turns
+into SIMD instructions (several vehicles per instruction); a lone vehicle is a group of one
+lane, through the same code. The row bases are compile-time constants at every call site."""

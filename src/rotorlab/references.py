@@ -24,7 +24,9 @@ import math
 import numpy as np
 
 from . import layout as L
-from ._jit import jit
+from ._jit import jit_inline, uidx
+
+W = L.LANES
 
 REF_SETPOINT, REF_HELIX, REF_CIRCLE, REF_ATTITUDE_SQUARE = 0, 1, 2, 3
 REFERENCE_KINDS = {"setpoint": REF_SETPOINT, "helix": REF_HELIX, "circle": REF_CIRCLE,
@@ -33,42 +35,44 @@ NRP = 12
 """Length of a reference parameter vector."""
 
 
-@jit
-def reference(t: float, kind: int, Rp: np.ndarray, out: np.ndarray) -> None:
-    """Evaluate the reference at time ``t`` (s) into ``out`` (length ``NR``)."""
+@jit_inline
+def reference(t: float, kind: int, G: np.ndarray, l: int, rp: int, out: int) -> None:
+    """Evaluate the reference at time ``t`` (s) for lane ``l`` of group array ``G``
+    (``layout.LANES``): parameters (``NRP``) in the rows from ``rp``, the reference
+    (``NR``) written to the rows from ``out``."""
     for k in range(L.NR):
-        out[k] = 0.0
+        G[uidx((out + k) * W + l)] = 0.0
     for k in range(3):
-        out[L.R_POS0 + k] = Rp[k]
-        out[L.R_ATT0 + k] = Rp[3 + k]
-    tau = t - Rp[6]
+        G[uidx((out + L.R_POS0 + k) * W + l)] = G[uidx((rp + k) * W + l)]
+        G[uidx((out + L.R_ATT0 + k) * W + l)] = G[uidx((rp + 3 + k) * W + l)]
+    tau = t - G[uidx((rp + 6) * W + l)]
     if tau < 0.0:
         return
     if kind == REF_HELIX:
-        r, w, c = Rp[7], Rp[8], Rp[9]
+        r, w, c = G[uidx((rp + 7) * W + l)], G[uidx((rp + 8) * W + l)], G[uidx((rp + 9) * W + l)]
         s, co = math.sin(w * tau), math.cos(w * tau)
-        out[L.R_POS0] += r * s
-        out[L.R_POS0 + 1] += r * (1.0 - co)
-        out[L.R_POS0 + 2] -= c * tau
-        out[L.R_VEL0] = r * w * co
-        out[L.R_VEL0 + 1] = r * w * s
-        out[L.R_VEL0 + 2] = -c
-        out[L.R_ACC0] = -r * w * w * s
-        out[L.R_ACC0 + 1] = r * w * w * co
+        G[uidx((out + L.R_POS0) * W + l)] += r * s
+        G[uidx((out + L.R_POS0 + 1) * W + l)] += r * (1.0 - co)
+        G[uidx((out + L.R_POS0 + 2) * W + l)] -= c * tau
+        G[uidx((out + L.R_VEL0) * W + l)] = r * w * co
+        G[uidx((out + L.R_VEL0 + 1) * W + l)] = r * w * s
+        G[uidx((out + L.R_VEL0 + 2) * W + l)] = -c
+        G[uidx((out + L.R_ACC0) * W + l)] = -r * w * w * s
+        G[uidx((out + L.R_ACC0 + 1) * W + l)] = r * w * w * co
     elif kind == REF_CIRCLE:
-        r, w = Rp[7], 2.0 * math.pi / Rp[8]
+        r, w = G[uidx((rp + 7) * W + l)], 2.0 * math.pi / G[uidx((rp + 8) * W + l)]
         s, co = math.sin(w * tau), math.cos(w * tau)
-        out[L.R_POS0] += r * s
-        out[L.R_POS0 + 1] += r * co - r
-        out[L.R_VEL0] = r * w * co
-        out[L.R_VEL0 + 1] = -r * w * s
-        out[L.R_ACC0] = -r * w * w * s
-        out[L.R_ACC0 + 1] = -r * w * w * co
+        G[uidx((out + L.R_POS0) * W + l)] += r * s
+        G[uidx((out + L.R_POS0 + 1) * W + l)] += r * co - r
+        G[uidx((out + L.R_VEL0) * W + l)] = r * w * co
+        G[uidx((out + L.R_VEL0 + 1) * W + l)] = -r * w * s
+        G[uidx((out + L.R_ACC0) * W + l)] = -r * w * w * s
+        G[uidx((out + L.R_ACC0 + 1) * W + l)] = -r * w * w * co
     elif kind == REF_ATTITUDE_SQUARE:
-        amp, period = Rp[7], Rp[8]
+        amp, period = G[uidx((rp + 7) * W + l)], G[uidx((rp + 8) * W + l)]
         n_axes = 0
         for k in range(3):
-            if Rp[9 + k] != 0.0:
+            if G[uidx((rp + 9 + k) * W + l)] != 0.0:
                 n_axes += 1
         if n_axes == 0:
             return
@@ -80,7 +84,7 @@ def reference(t: float, kind: int, Rp: np.ndarray, out: np.ndarray) -> None:
         value = amp if phase < 0.5 * period else -amp
         j = 0
         for k in range(3):
-            if Rp[9 + k] != 0.0:
+            if G[uidx((rp + 9 + k) * W + l)] != 0.0:
                 if j == active:
-                    out[L.R_ATT0 + k] += value
+                    G[uidx((out + L.R_ATT0 + k) * W + l)] += value
                 j += 1

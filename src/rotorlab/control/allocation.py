@@ -16,9 +16,11 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline
+from .._jit import jit_alloc, jit_inline, uidx
 from ..elementary import atan2
 from ..geometry import conventional_mixer, wrench_matrix
+
+W = L.LANES
 
 FLAG_NO_THRUST = 1
 """The wrench asks for zero or negative thrust along the body's up axis (``Fz >= 0``)."""
@@ -51,37 +53,61 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
     ``A_pinv`` is the 8x6 pseudo-inverse. Returns the flags (``FLAG_*``); the commands are
     always finite.
     """
-    return tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], np.ascontiguousarray(A_pinv).ravel(),
-                         0, nmax, amax, u)
+    G = _one_lane(np.ascontiguousarray(A_pinv).ravel())
+    flags = tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], G, 0, 0, nmax, amax, 48)
+    for k in range(L.NU):
+        u[k] = G[uidx((48 + k) * W)]
+    return flags
+
+
+@jit_alloc
+def _one_lane(M: np.ndarray) -> np.ndarray:
+    # a group of one lane (layout.LANES) holding matrix M, then a command vector
+    G = np.zeros((M.shape[0] + L.NU) * W)
+    for k in range(M.shape[0]):
+        G[uidx(k * W)] = M[k]
+    return G
+
+
+@jit_inline
+def _tilt_rotor(fx: float, fy: float, fz: float, mx: float, my: float, mz: float,
+                G: np.ndarray, l: int, a: int, nmax: float, amax: float, u: int,
+                i: int) -> int:
+    j = a + 12 * i
+    nl = (G[uidx(j * W + l)] * fx + G[uidx((j + 1) * W + l)] * fy + G[uidx((j + 2) * W + l)] * fz
+          + G[uidx((j + 3) * W + l)] * mx + G[uidx((j + 4) * W + l)] * my + G[uidx((j + 5) * W + l)] * mz)
+    nv = (G[uidx((j + 6) * W + l)] * fx + G[uidx((j + 7) * W + l)] * fy + G[uidx((j + 8) * W + l)] * fz
+          + G[uidx((j + 9) * W + l)] * mx + G[uidx((j + 10) * W + l)] * my + G[uidx((j + 11) * W + l)] * mz)
+    n = math.sqrt(math.sqrt(nl * nl + nv * nv))
+    ang = atan2(nl, nv)
+    flags = 0
+    if n > nmax:
+        n = nmax
+        flags |= FLAG_ROTOR_LIMIT
+    if ang > amax:
+        ang = amax
+        flags |= FLAG_TILT_LIMIT
+    elif ang < -amax:
+        ang = -amax
+        flags |= FLAG_TILT_LIMIT
+    G[uidx((u + L.CMD_ROTOR0 + i) * W + l)] = n
+    G[uidx((u + L.CMD_TILT0 + i) * W + l)] = ang
+    return flags
 
 
 @jit_inline
 def tilt_commands(fx: float, fy: float, fz: float, mx: float, my: float, mz: float,
-                  A: np.ndarray, a0: int, nmax: float, amax: float, u: np.ndarray) -> int:
-    """``allocate_tilt`` for the kernels: the wrench as scalars and ``A^+`` stored row-major
-    in ``A[a0:a0 + 48]`` (inside a controller vector), so the hot loop makes no array views."""
-    flags = 0
-    if fz >= 0.0:
-        flags |= FLAG_NO_THRUST
-    for i in range(4):
-        j = a0 + 12 * i
-        nl = (A[j] * fx + A[j + 1] * fy + A[j + 2] * fz + A[j + 3] * mx + A[j + 4] * my
-              + A[j + 5] * mz)
-        nv = (A[j + 6] * fx + A[j + 7] * fy + A[j + 8] * fz + A[j + 9] * mx + A[j + 10] * my
-              + A[j + 11] * mz)
-        n = math.sqrt(math.sqrt(nl * nl + nv * nv))
-        a = atan2(nl, nv)
-        if n > nmax:
-            n = nmax
-            flags |= FLAG_ROTOR_LIMIT
-        if a > amax:
-            a = amax
-            flags |= FLAG_TILT_LIMIT
-        elif a < -amax:
-            a = -amax
-            flags |= FLAG_TILT_LIMIT
-        u[L.CMD_ROTOR0 + i] = n
-        u[L.CMD_TILT0 + i] = a
+                  G: np.ndarray, l: int, a: int, nmax: float, amax: float, u: int) -> int:
+    """``allocate_tilt`` for the kernels, on lane ``l`` of group array ``G``
+    (``layout.LANES``): the wrench as scalars, ``A^+`` row-major in the 48 rows from row
+    ``a`` (inside a controller vector), the command written to the rows from row ``u``.
+    The four rotors are unrolled by hand (a loop inside the lane loop would keep it from
+    vectorising)."""
+    flags = FLAG_NO_THRUST if fz >= 0.0 else 0
+    flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 0)
+    flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 1)
+    flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 2)
+    flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 3)
     return flags
 
 
@@ -90,27 +116,41 @@ def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.n
                      nmax: float, u: np.ndarray) -> int:
     """Rotor speeds (at most ``nmax``, rad/s) for total thrust (N) and FRD moments (N m),
     tilts zero; ``M_inv`` is the 4x4 inverse mixer. Returns flags."""
-    return rotor_commands(thrust, mx, my, mz, np.ascontiguousarray(M_inv).ravel(), 0, nmax, u)
+    G = _one_lane(np.ascontiguousarray(M_inv).ravel())
+    flags = rotor_commands(thrust, mx, my, mz, G, 0, 0, nmax, 16)
+    for k in range(L.NU):
+        u[k] = G[uidx((16 + k) * W)]
+    return flags
 
 
 @jit_inline
-def rotor_commands(thrust: float, mx: float, my: float, mz: float, M: np.ndarray, m0: int,
-                   nmax: float, u: np.ndarray) -> int:
-    """``mix_conventional`` for the kernels, the inverse mixer row-major in
-    ``M[m0:m0 + 16]``."""
+def _mix_rotor(thrust: float, mx: float, my: float, mz: float, G: np.ndarray, l: int,
+               m: int, nmax: float, u: int, i: int) -> int:
+    j = m + 4 * i
+    n2 = (G[uidx(j * W + l)] * thrust + G[uidx((j + 1) * W + l)] * mx + G[uidx((j + 2) * W + l)] * my
+          + G[uidx((j + 3) * W + l)] * mz)
     flags = 0
-    if thrust <= 0.0:
-        flags |= FLAG_NO_THRUST
-    for i in range(4):
-        j = m0 + 4 * i
-        n2 = M[j] * thrust + M[j + 1] * mx + M[j + 2] * my + M[j + 3] * mz
-        if n2 < 0.0:
-            n2 = 0.0
-            flags |= FLAG_ROTOR_FLOOR
-        n = math.sqrt(n2)
-        if n > nmax:
-            n = nmax
-            flags |= FLAG_ROTOR_LIMIT
-        u[L.CMD_ROTOR0 + i] = n
-        u[L.CMD_TILT0 + i] = 0.0
+    if n2 < 0.0:
+        n2 = 0.0
+        flags |= FLAG_ROTOR_FLOOR
+    n = math.sqrt(n2)
+    if n > nmax:
+        n = nmax
+        flags |= FLAG_ROTOR_LIMIT
+    G[uidx((u + L.CMD_ROTOR0 + i) * W + l)] = n
+    G[uidx((u + L.CMD_TILT0 + i) * W + l)] = 0.0
+    return flags
+
+
+@jit_inline
+def rotor_commands(thrust: float, mx: float, my: float, mz: float, G: np.ndarray, l: int,
+                   m: int, nmax: float, u: int) -> int:
+    """``mix_conventional`` for the kernels, on lane ``l`` of group array ``G``: the inverse
+    mixer row-major in the 16 rows from row ``m``, the command written from row ``u`` (the
+    rotors unrolled by hand, as in ``tilt_commands``)."""
+    flags = FLAG_NO_THRUST if thrust <= 0.0 else 0
+    flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 0)
+    flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 1)
+    flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 2)
+    flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 3)
     return flags

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import layout as L
+from .._jit import jit_alloc, jit_inline, uidx
 
 NC = 96
 """Length of every controller parameter vector."""
@@ -23,3 +24,45 @@ def new_vector(P: np.ndarray) -> np.ndarray:
     C = np.zeros(NC)
     C[CM_MASS:CM_TILT_MAX + 1] = np.asarray(P)[list(_FROM_P)]
     return C
+
+
+W = L.LANES
+
+# a lone vehicle's vectors in a group of one lane (layout.LANES), for the 1-D entry points
+# of the control laws: rows of state, reference, parameters, controller vector, command,
+# diagnostics and the reference yaw's sine and cosine
+OL_X = 0
+OL_R = OL_X + L.NX
+OL_P = OL_R + L.NR
+OL_C = OL_P + L.NP
+OL_U = OL_C + NC
+OL_AUX = OL_U + L.NU
+OL_YAW = OL_AUX + L.NAUX
+OL_ROWS = OL_YAW + 2
+
+
+@jit_inline
+def _load(G: np.ndarray, row: int, v: np.ndarray) -> None:
+    for k in range(v.shape[0]):
+        G[uidx((row + k) * W)] = v[k]
+
+
+@jit_alloc
+def one_lane(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """A group array of one lane holding state ``x``, reference ``r``, parameters ``P`` and
+    controller vector ``C`` at the rows ``OL_*``."""
+    G = np.zeros(OL_ROWS * W)
+    _load(G, OL_X, x)
+    _load(G, OL_R, r)
+    _load(G, OL_P, P)
+    _load(G, OL_C, C)
+    return G
+
+
+@jit_alloc
+def unload_command(G: np.ndarray, u: np.ndarray, aux: np.ndarray) -> None:
+    """Command and diagnostics of ``one_lane``'s vehicle into ``u`` and ``aux``."""
+    for k in range(L.NU):
+        u[k] = G[uidx((OL_U + k) * W)]
+    for k in range(L.NAUX):
+        aux[k] = G[uidx((OL_AUX + k) * W)]

@@ -23,11 +23,12 @@ import numpy as np
 import scipy.linalg
 
 from .. import layout as L
-from .._jit import jit
+from .._jit import jit_alloc, jit_inline, uidx
 from ..frames import world_to_body, wrap_angle
 from ..models.dynamics import attitude_state
 from .allocation import allocation_pinv, tilt_commands
-from .common import CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, new_vector
+from .common import (CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, OL_AUX, OL_C, OL_P, OL_R,
+                     OL_U, OL_X, W, new_vector, one_lane, unload_command)
 
 C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
 
@@ -107,40 +108,72 @@ def closed_loop_poles(config: LQRConfig, mass: float, ixx: float, iyy: float,
             "attitude": np.linalg.eigvals(At - Bt @ Kt)}
 
 
-@jit
+@jit_inline
+def _gain_row(G: np.ndarray, l: int, k: int, i: int,
+              e: tuple[float, float, float, float, float, float]) -> float:
+    # -K[i] e for the 3x6 gain stored row-major from row k (written out: a loop inside the
+    # lane loop would keep it from vectorising)
+    j = k + 6 * i
+    a = 0.0
+    a -= G[uidx(j * W + l)] * e[0]
+    a -= G[uidx((j + 1) * W + l)] * e[1]
+    a -= G[uidx((j + 2) * W + l)] * e[2]
+    a -= G[uidx((j + 3) * W + l)] * e[3]
+    a -= G[uidx((j + 4) * W + l)] * e[4]
+    a -= G[uidx((j + 5) * W + l)] * e[5]
+    return a
+
+
+@jit_inline
+def lqr_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int,
+            aux: int) -> None:
+    """LQR + allocation for lane ``l`` of group array ``G`` (``layout.LANES``; arguments
+    after ``l`` are the rows where the state, reference, parameters, controller vector,
+    command and diagnostics start): command ``u``; ``aux = [Fx, Fy, Fz, Mx, My, Mz, flags,
+    0]`` (body wrench demanded, FRD)."""
+    m = G[uidx((c + CM_MASS) * W + l)]
+    ff = G[uidx((c + C_FF) * W + l)] != 0.0
+    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, x, p)
+    ep = (G[uidx((x + L.PX) * W + l)] - G[uidx((r + L.R_POS0) * W + l)],
+          G[uidx((x + L.VX) * W + l)] - G[uidx((r + L.R_VEL0) * W + l)],
+          G[uidx((x + L.PY) * W + l)] - G[uidx((r + L.R_POS0 + 1) * W + l)],
+          G[uidx((x + L.VY) * W + l)] - G[uidx((r + L.R_VEL0 + 1) * W + l)],
+          G[uidx((x + L.PZ) * W + l)] - G[uidx((r + L.R_POS0 + 2) * W + l)],
+          G[uidx((x + L.VZ) * W + l)] - G[uidx((r + L.R_VEL0 + 2) * W + l)])
+    et = (phi - G[uidx((r + L.R_ATT0) * W + l)], dphi - G[uidx((r + L.R_ATT_RATE0) * W + l)],
+          theta - G[uidx((r + L.R_ATT0 + 1) * W + l)], dtheta - G[uidx((r + L.R_ATT_RATE0 + 1) * W + l)],
+          wrap_angle(psi - G[uidx((r + L.R_ATT0 + 2) * W + l)]),
+          dpsi - G[uidx((r + L.R_ATT_RATE0 + 2) * W + l)])
+    uf0 = _gain_row(G, l, c + C_KPOS, 0, ep)
+    uf1 = _gain_row(G, l, c + C_KPOS, 1, ep)
+    uf2 = _gain_row(G, l, c + C_KPOS, 2, ep)
+    um0 = _gain_row(G, l, c + C_KATT, 0, et)
+    um1 = _gain_row(G, l, c + C_KATT, 1, et)
+    um2 = _gain_row(G, l, c + C_KATT, 2, et)
+    if ff:
+        uf0 += m * G[uidx((r + L.R_ACC0) * W + l)]
+        uf1 += m * G[uidx((r + L.R_ACC0 + 1) * W + l)]
+        uf2 += m * G[uidx((r + L.R_ACC0 + 2) * W + l)]
+        um0 += G[uidx((c + CM_IXX) * W + l)] * G[uidx((r + L.R_ATT_ACC0) * W + l)]
+        um1 += G[uidx((c + CM_IXX + 1) * W + l)] * G[uidx((r + L.R_ATT_ACC0 + 1) * W + l)]
+        um2 += G[uidx((c + CM_IXX + 2) * W + l)] * G[uidx((r + L.R_ATT_ACC0 + 2) * W + l)]
+    uf2 = uf2 - m * G[uidx((c + CM_G) * W + l)]
+    # U_F in body axes; U_M is the body moment
+    fx, fy, fz = world_to_body(G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)],
+                               G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)], uf0, uf1, uf2)
+    flags = tilt_commands(fx, fy, fz, um0, um1, um2, G, l, c + C_APINV,
+                          G[uidx((c + CM_NMAX) * W + l)], G[uidx((c + CM_TILT_MAX) * W + l)], u)
+    G[uidx(aux * W + l)], G[uidx((aux + 1) * W + l)], G[uidx((aux + 2) * W + l)] = fx, fy, fz
+    G[uidx((aux + 3) * W + l)], G[uidx((aux + 4) * W + l)], G[uidx((aux + 5) * W + l)] = um0, um1, um2
+    G[uidx((aux + 6) * W + l)] = flags
+    G[uidx((aux + 7) * W + l)] = 0.0
+
+
+@jit_alloc
 def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
                 aux: np.ndarray) -> None:
-    """LQR + allocation: command ``u``; ``aux = [Fx, Fy, Fz, Mx, My, Mz, flags, 0]`` (body
-    wrench demanded, FRD)."""
-    m = C[CM_MASS]
-    ff = C[C_FF] != 0.0
-    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
-    ep = (x[L.PX] - r[L.R_POS0], x[L.VX] - r[L.R_VEL0], x[L.PY] - r[L.R_POS0 + 1],
-          x[L.VY] - r[L.R_VEL0 + 1], x[L.PZ] - r[L.R_POS0 + 2], x[L.VZ] - r[L.R_VEL0 + 2])
-    et = (phi - r[L.R_ATT0], dphi - r[L.R_ATT_RATE0], theta - r[L.R_ATT0 + 1],
-          dtheta - r[L.R_ATT_RATE0 + 1],
-          wrap_angle(psi - r[L.R_ATT0 + 2]),
-          dpsi - r[L.R_ATT_RATE0 + 2])
-    uf0 = uf1 = uf2 = 0.0
-    um0 = um1 = um2 = 0.0
-    for i in range(3):
-        a = 0.0
-        b = 0.0
-        for j in range(6):
-            a -= C[C_KPOS + 6 * i + j] * ep[j]
-            b -= C[C_KATT + 6 * i + j] * et[j]
-        if ff:
-            a += m * r[L.R_ACC0 + i]
-            b += C[CM_IXX + i] * r[L.R_ATT_ACC0 + i]
-        if i == 0:
-            uf0, um0 = a, b
-        elif i == 1:
-            uf1, um1 = a, b
-        else:
-            uf2, um2 = a - m * C[CM_G], b
-    # U_F in body axes; U_M is the body moment
-    fx, fy, fz = world_to_body(x[L.QW], x[L.QX], x[L.QY], x[L.QZ], uf0, uf1, uf2)
-    flags = tilt_commands(fx, fy, fz, um0, um1, um2, C, C_APINV, C[CM_NMAX], C[CM_TILT_MAX], u)
-    aux[0], aux[1], aux[2], aux[3], aux[4], aux[5] = fx, fy, fz, um0, um1, um2
-    aux[6] = flags
-    aux[7] = 0.0
+    """``lqr_law`` for one vehicle's 1-D state ``x``, reference ``r``, parameters ``P`` and
+    controller vector ``C``: writes command ``u`` and diagnostics ``aux``."""
+    G = one_lane(x, r, P, C)
+    lqr_law(G, 0, OL_X, OL_R, OL_P, OL_C, OL_U, OL_AUX)
+    unload_command(G, u, aux)

@@ -36,12 +36,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit
+from .._jit import jit_alloc, jit_inline, uidx
 from ..elementary import atan2
 from ..frames import wrap_angle
 from ..models.dynamics import attitude_state
 from .allocation import mixer_inverse, rotor_commands
-from .common import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, new_vector
+from .common import (CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, OL_AUX, OL_C, OL_P, OL_R,
+                     OL_U, OL_X, OL_YAW, W, new_vector, one_lane, unload_command)
 
 # controller parameter vector (shared length NC with every controller)
 C_MODE, C_ATT, C_ALT, C_XY, C_EPS, C_MAX_TILT, C_MINV = 0, 1, 4, 7, 10, 11, 12
@@ -88,7 +89,7 @@ class SMCConfig:
         return C
 
 
-@jit
+@jit_inline
 def _sat(s: float, eps: float) -> float:
     if eps > 0.0:
         v = s / eps
@@ -96,7 +97,7 @@ def _sat(s: float, eps: float) -> float:
     return 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
 
 
-@jit
+@jit_inline
 def sliding_axis(x: float, dx: float, xd: float, dxd: float, ddxd: float, k: float,
                  q: float, alpha: float, eps: float, wrap: bool) -> tuple[float, float, float]:
     """One axis of the backstepping SMC: ``(a, S, V)`` (see the module docstring)."""
@@ -108,65 +109,96 @@ def sliding_axis(x: float, dx: float, xd: float, dxd: float, ddxd: float, k: flo
     return a, s, 0.5 * z1 * z1 + 0.5 * s * s
 
 
-@jit
-def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
-                aux: np.ndarray) -> None:
-    """Backstepping SMC: command ``u`` and ``aux = [S_phi, S_theta, S_psi, S_x, S_y, S_z,
-    V, flags]`` for state ``x`` and reference ``r``."""
-    m, g = C[CM_MASS], C[CM_G]
-    ixx, iyy, izz = C[CM_IXX], C[CM_IYY], C[CM_IZZ]
-    eps = C[C_EPS]
-    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(x, P)
+@jit_inline
+def smc_prepare(G: np.ndarray, l: int, r: int, yaw: int) -> None:
+    """Sine and cosine of the reference yaw into rows ``yaw``, ``yaw + 1`` (the C library's
+    trig, kept out of ``smc_law``'s loop so that it vectorises)."""
+    psi_d = G[uidx((r + L.R_ATT0 + 2) * W + l)]
+    G[uidx(yaw * W + l)] = math.sin(psi_d)
+    G[uidx((yaw + 1) * W + l)] = math.cos(psi_d)
 
-    az, sz, vz = sliding_axis(x[L.PZ], x[L.VZ], r[L.R_POS0 + 2], r[L.R_VEL0 + 2],
-                              r[L.R_ACC0 + 2], C[C_ALT], C[C_ALT + 1], C[C_ALT + 2], eps,
+
+@jit_inline
+def smc_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int, aux: int,
+            yaw: int) -> None:
+    """Backstepping SMC for lane ``l`` of group array ``G`` (``layout.LANES``; arguments
+    after ``l`` are the rows where the state, reference, parameters, controller vector,
+    command, diagnostics and the reference yaw's sine and cosine (``smc_prepare``) start):
+    command ``u`` and ``aux = [S_phi, S_theta, S_psi, S_x, S_y, S_z, V, flags]``."""
+    m, g = G[uidx((c + CM_MASS) * W + l)], G[uidx((c + CM_G) * W + l)]
+    ixx, iyy = G[uidx((c + CM_IXX) * W + l)], G[uidx((c + CM_IYY) * W + l)]
+    izz = G[uidx((c + CM_IZZ) * W + l)]
+    eps = G[uidx((c + C_EPS) * W + l)]
+    phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, x, p)
+
+    az, sz, vz = sliding_axis(G[uidx((x + L.PZ) * W + l)], G[uidx((x + L.VZ) * W + l)],
+                              G[uidx((r + L.R_POS0 + 2) * W + l)], G[uidx((r + L.R_VEL0 + 2) * W + l)],
+                              G[uidx((r + L.R_ACC0 + 2) * W + l)], G[uidx((c + C_ALT) * W + l)],
+                              G[uidx((c + C_ALT + 1) * W + l)], G[uidx((c + C_ALT + 2) * W + l)], eps,
                               False)
     # cos phi cos theta = R33 = (w^2 - x^2 - y^2 + z^2) / |q|^2, no trig needed
-    q0, q1, q2, q3 = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+    q0, q1 = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
+    q2, q3 = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
     cc = (q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3) / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
     if cc < 0.1:
         cc = 0.1
     thrust = m * (g - az) / cc
 
-    phi_d, theta_d, psi_d = r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2]
-    dphi_d, dtheta_d = r[L.R_ATT_RATE0], r[L.R_ATT_RATE0 + 1]
-    ddphi_d, ddtheta_d = r[L.R_ATT_ACC0], r[L.R_ATT_ACC0 + 1]
+    phi_d, theta_d = G[uidx((r + L.R_ATT0) * W + l)], G[uidx((r + L.R_ATT0 + 1) * W + l)]
+    psi_d = G[uidx((r + L.R_ATT0 + 2) * W + l)]
+    dphi_d, dtheta_d = G[uidx((r + L.R_ATT_RATE0) * W + l)], G[uidx((r + L.R_ATT_RATE0 + 1) * W + l)]
+    ddphi_d, ddtheta_d = G[uidx((r + L.R_ATT_ACC0) * W + l)], G[uidx((r + L.R_ATT_ACC0 + 1) * W + l)]
     v_total = vz
     sx = 0.0
     sy = 0.0
-    if int(C[C_MODE]) == MODE_POSITION:
-        kx, qx, alx = C[C_XY], C[C_XY + 1], C[C_XY + 2]
-        ax, sx, vx = sliding_axis(x[L.PX], x[L.VX], r[L.R_POS0], r[L.R_VEL0], r[L.R_ACC0],
-                                  kx, qx, alx, eps, False)
-        ay, sy, vy = sliding_axis(x[L.PY], x[L.VY], r[L.R_POS0 + 1], r[L.R_VEL0 + 1],
-                                  r[L.R_ACC0 + 1], kx, qx, alx, eps, False)
+    if int(G[uidx((c + C_MODE) * W + l)]) == MODE_POSITION:
+        kx, qx, alx = (G[uidx((c + C_XY) * W + l)], G[uidx((c + C_XY + 1) * W + l)],
+                       G[uidx((c + C_XY + 2) * W + l)])
+        ax, sx, vx = sliding_axis(G[uidx((x + L.PX) * W + l)], G[uidx((x + L.VX) * W + l)],
+                                  G[uidx((r + L.R_POS0) * W + l)], G[uidx((r + L.R_VEL0) * W + l)],
+                                  G[uidx((r + L.R_ACC0) * W + l)], kx, qx, alx, eps, False)
+        ay, sy, vy = sliding_axis(G[uidx((x + L.PY) * W + l)], G[uidx((x + L.VY) * W + l)],
+                                  G[uidx((r + L.R_POS0 + 1) * W + l)],
+                                  G[uidx((r + L.R_VEL0 + 1) * W + l)],
+                                  G[uidx((r + L.R_ACC0 + 1) * W + l)], kx, qx, alx, eps, False)
         v_total += vx + vy
         t_pos = thrust if thrust > 1e-6 else 1e-6
         ux, uy = -m * ax / t_pos, -m * ay / t_pos
-        sp, cp = math.sin(psi_d), math.cos(psi_d)
+        sp, cp = G[uidx(yaw * W + l)], G[uidx((yaw + 1) * W + l)]
         sphi = min(max(ux * sp - uy * cp, -1.0), 1.0)
         cphi = math.sqrt((1.0 - sphi) * (1.0 + sphi))      # cos phi_d >= 0
         phi_d = atan2(sphi, cphi)                           # asin(sphi)
         cphi = max(cphi, 6.123233995736766e-17)             # cos(pi/2) in doubles: finite
         sth = min(max((ux * cp + uy * sp) / cphi, -1.0), 1.0)
         theta_d = atan2(sth, math.sqrt((1.0 - sth) * (1.0 + sth)))
-        lim = C[C_MAX_TILT]
+        lim = G[uidx((c + C_MAX_TILT) * W + l)]
         phi_d = min(max(phi_d, -lim), lim)
         theta_d = min(max(theta_d, -lim), lim)
         dphi_d = dtheta_d = ddphi_d = ddtheta_d = 0.0
 
-    k, q, al = C[C_ATT], C[C_ATT + 1], C[C_ATT + 2]
+    k, q, al = G[uidx((c + C_ATT) * W + l)], G[uidx((c + C_ATT + 1) * W + l)], G[uidx((c + C_ATT + 2) * W + l)]
     aphi, sphi_, vphi = sliding_axis(phi, dphi, phi_d, dphi_d, ddphi_d, k, q, al, eps, False)
     ath, sth_, vth = sliding_axis(theta, dtheta, theta_d, dtheta_d, ddtheta_d, k, q, al, eps,
                                   False)
-    aps, sps, vps = sliding_axis(psi, dpsi, psi_d, r[L.R_ATT_RATE0 + 2], r[L.R_ATT_ACC0 + 2],
-                                 k, q, al, eps, True)
+    aps, sps, vps = sliding_axis(psi, dpsi, psi_d, G[uidx((r + L.R_ATT_RATE0 + 2) * W + l)],
+                                 G[uidx((r + L.R_ATT_ACC0 + 2) * W + l)], k, q, al, eps, True)
     v_total += vphi + vth + vps
     mx = ixx * aphi - dtheta * dpsi * (iyy - izz)
     my = iyy * ath - dphi * dpsi * (izz - ixx)
     mz = izz * aps - dphi * dtheta * (ixx - iyy)
-    flags = rotor_commands(thrust, mx, my, mz, C, C_MINV, C[CM_NMAX], u)
-    aux[0], aux[1], aux[2] = sphi_, sth_, sps
-    aux[3], aux[4], aux[5] = sx, sy, sz
-    aux[6] = v_total
-    aux[7] = flags
+    flags = rotor_commands(thrust, mx, my, mz, G, l, c + C_MINV, G[uidx((c + CM_NMAX) * W + l)], u)
+    G[uidx(aux * W + l)], G[uidx((aux + 1) * W + l)], G[uidx((aux + 2) * W + l)] = sphi_, sth_, sps
+    G[uidx((aux + 3) * W + l)], G[uidx((aux + 4) * W + l)], G[uidx((aux + 5) * W + l)] = sx, sy, sz
+    G[uidx((aux + 6) * W + l)] = v_total
+    G[uidx((aux + 7) * W + l)] = flags
+
+
+@jit_alloc
+def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
+                aux: np.ndarray) -> None:
+    """``smc_law`` for one vehicle's 1-D state ``x``, reference ``r``, parameters ``P`` and
+    controller vector ``C``: writes command ``u`` and diagnostics ``aux``."""
+    G = one_lane(x, r, P, C)
+    smc_prepare(G, 0, OL_R, OL_YAW)
+    smc_law(G, 0, OL_X, OL_R, OL_P, OL_C, OL_U, OL_AUX, OL_YAW)
+    unload_command(G, u, aux)

@@ -34,6 +34,12 @@ Actuators (each rotor and servo independently):
 * servo ``ideal``: ``alpha = alpha_c``; ``first_order``: ``dalpha/dt = (alpha_c - alpha) / tau``
   limited to the rate limit; ``second_order``:
   ``d2alpha/dt2 = wn^2 (alpha_c - alpha) - 2 zeta wn dalpha/dt`` with the rate limited.
+
+Every kernel here works on one lane ``l`` of a group array ``G`` (``layout.LANES``): each
+vector argument is the row where that vector starts (``x`` the state, ``u`` the command,
+``p`` the parameters, ``d`` the derivative written, ``trig`` the sines and cosines of the
+four tilts, ``w`` the rotors' action). The public one-vehicle functions at the end
+(``derivative``, ``body_wrench``) pack their arrays into a group of one lane.
 """
 
 from __future__ import annotations
@@ -43,20 +49,26 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_alloc, jit_inline
+from .._jit import jit_alloc, jit_inline, uidx
+from ..elementary import SINCOS_MAX, sincos
 from ..frames import (body_rates_from_euler_rates, body_to_world, quat_to_euler,
                       quat_to_euler_trig)
 from ..geometry import rotor_wrench
 
+W = L.LANES
+NACTION = 9
+"""Length of the rotors' action ``w`` (see ``actuator_wrench``)."""
 
-@jit
-def _rotor_rate(n: float, n_c: float, P: np.ndarray, model: int) -> float:
+
+@jit_inline
+def _rotor_rate(n: float, n_c: float, G: np.ndarray, l: int, p: int, model: int) -> float:
     if model == L.ROTOR_FIRST_ORDER:
-        return (n_c - n) / P[L.P_ROTOR_TAU]
+        return (n_c - n) / G[uidx((p + L.P_ROTOR_TAU) * W + l)]
     if model == L.ROTOR_DC_MOTOR:
-        b, b0, b1, b2 = P[L.P_MB], P[L.P_MBETA0], P[L.P_MBETA1], P[L.P_MBETA2]
-        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + P[L.P_MKW] * (n_c - n)
-        v = min(max(v, 0.0), P[L.P_VMAX])
+        b, b0 = G[uidx((p + L.P_MB) * W + l)], G[uidx((p + L.P_MBETA0) * W + l)]
+        b1, b2 = G[uidx((p + L.P_MBETA1) * W + l)], G[uidx((p + L.P_MBETA2) * W + l)]
+        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + G[uidx((p + L.P_MKW) * W + l)] * (n_c - n)
+        v = min(max(v, 0.0), G[uidx((p + L.P_VMAX) * W + l)])
         dn = b * v - b0 - b1 * n - b2 * n * n
         if n <= 0.0 and dn < 0.0:
             dn = 0.0
@@ -64,8 +76,8 @@ def _rotor_rate(n: float, n_c: float, P: np.ndarray, model: int) -> float:
     return 0.0
 
 
-@jit
-def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
+@jit_inline
+def servo_motion(a: float, a_dot: float, a_c: float, G: np.ndarray, l: int, p: int,
                  model: int) -> tuple[float, float, float]:
     """Servo ``i``'s tilt rate, rate-slot derivative and tilt acceleration.
 
@@ -73,9 +85,9 @@ def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
     ``rate``; the acceleration feeds the servo reaction torque. A first-order servo has no
     rate state: its slot stays at zero.
     """
-    rmax = P[L.P_TILT_RATE_MAX]
+    rmax = G[uidx((p + L.P_TILT_RATE_MAX) * W + l)]
     if model == L.SERVO_FIRST_ORDER:
-        tau = P[L.P_SERVO_TAU]
+        tau = G[uidx((p + L.P_SERVO_TAU) * W + l)]
         rate = (a_c - a) / tau
         if rate > rmax:
             return rmax, 0.0, 0.0
@@ -83,7 +95,7 @@ def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
             return -rmax, 0.0, 0.0
         return rate, 0.0, -rate / tau
     if model == L.SERVO_SECOND_ORDER:
-        wn, zeta = P[L.P_SERVO_WN], P[L.P_SERVO_ZETA]
+        wn, zeta = G[uidx((p + L.P_SERVO_WN) * W + l)], G[uidx((p + L.P_SERVO_ZETA) * W + l)]
         acc = wn * wn * (a_c - a) - 2.0 * zeta * wn * a_dot
         if (a_dot >= rmax and acc > 0.0) or (a_dot <= -rmax and acc < 0.0):
             acc = 0.0
@@ -91,57 +103,226 @@ def servo_motion(a: float, a_dot: float, a_c: float, P: np.ndarray,
     return 0.0, 0.0, 0.0
 
 
-@jit
-def actuator_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray,
-                    dx: np.ndarray) -> tuple[float, float, float, float, float, float, float,
-                                             float, float]:
-    """Actuator derivatives into ``dx``; returns the rotors' action on the body ``w``.
+@jit_inline
+def _tilt_sincos(G: np.ndarray, l: int, x: int, trig: int, i: int) -> None:
+    s, c = sincos(G[uidx((x + L.TILT0 + i) * W + l)])
+    G[uidx((trig + i) * W + l)] = s
+    G[uidx((trig + 4 + i) * W + l)] = c
+
+
+@jit_inline
+def tilt_sincos(G: np.ndarray, l: int, x: int, trig: int) -> None:
+    """Sines (rows ``trig + i``) and cosines (rows ``trig + 4 + i``) of the four tilts by
+    ``elementary.sincos``; exact to an ulp for ``|alpha| <= SINCOS_MAX``, beyond which
+    ``tilt_sincos_fixup`` must follow. No C library call and no inner loop (numba's
+    ``range`` loops inside a lane loop keep LLVM from vectorising it), so a loop of it over
+    the lanes vectorises."""
+    _tilt_sincos(G, l, x, trig, 0)
+    _tilt_sincos(G, l, x, trig, 1)
+    _tilt_sincos(G, l, x, trig, 2)
+    _tilt_sincos(G, l, x, trig, 3)
+
+
+@jit_inline
+def tilt_sincos_fixup(G: np.ndarray, l: int, x: int, trig: int) -> None:
+    """The C library's sine and cosine for any tilt beyond ``SINCOS_MAX`` rad (a branch
+    almost never taken; kept out of the vectorised loop)."""
+    for i in range(4):
+        a = G[uidx((x + L.TILT0 + i) * W + l)]
+        if not abs(a) <= SINCOS_MAX:
+            G[uidx((trig + i) * W + l)] = math.sin(a)
+            G[uidx((trig + 4 + i) * W + l)] = math.cos(a)
+
+
+@jit_inline
+def _add_rotor(acc: tuple[float, float, float, float, float, float, float, float, float],
+               G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig: int, i: int,
+               rotor_model: int, servo_model: int, gyro: bool, react: bool, jr: float,
+               ja: float) -> tuple[float, float, float, float, float, float, float, float,
+                                   float]:
+    # rotor i's actuator derivatives into d, its action added to acc (unrolled by hand: a
+    # loop over the rotors accumulating floats would keep the lane loop from vectorising)
+    fx, fy, fz, mx, my, mz, hx, hy, hz = acc
+    n = G[uidx((x + L.ROTOR0 + i) * W + l)]
+    G[uidx((d + L.ROTOR0 + i) * W + l)] = _rotor_rate(n, G[uidx((u + L.CMD_ROTOR0 + i) * W + l)], G, l,
+                                                p, rotor_model)
+    rate, dslot, a_acc = servo_motion(G[uidx((x + L.TILT0 + i) * W + l)],
+                                      G[uidx((x + L.TILT_RATE0 + i) * W + l)],
+                                      G[uidx((u + L.CMD_TILT0 + i) * W + l)], G, l, p, servo_model)
+    G[uidx((d + L.TILT0 + i) * W + l)] = rate
+    G[uidx((d + L.TILT_RATE0 + i) * W + l)] = dslot
+    sal, cal = G[uidx((trig + i) * W + l)], G[uidx((trig + 4 + i) * W + l)]
+    n2 = n * n
+    r = rotor_wrench(G, l, p, i, n2 * sal, n2 * cal)
+    fx += r[0]
+    fy += r[1]
+    fz += r[2]
+    mx += r[3]
+    my += r[4]
+    mz += r[5]
+    if gyro or react:
+        ca, sa = G[uidx((p + L.P_ARM_COS0 + i) * W + l)], G[uidx((p + L.P_ARM_SIN0 + i) * W + l)]
+        # rotor-frame axes in the body: e_x = Rz(a) e_x, e_z = Rz(a) Rx(alpha) e_z
+        ezx, ezy, ezz = sa * sal, -ca * sal, cal
+        if react:
+            mx -= ja * a_acc * ca
+            my -= ja * a_acc * sa
+        if gyro:
+            h = jr * G[uidx((p + L.P_SPIN0 + i) * W + l)] * n
+            # tilt-rate part: h rate (e_x x e_z), e_x = [ca, sa, 0]
+            mx += h * rate * (sa * ezz)
+            my += h * rate * (-ca * ezz)
+            mz += h * rate * (ca * ezy - sa * ezx)
+            hx += h * ezx
+            hy += h * ezy
+            hz += h * ezz
+    return fx, fy, fz, mx, my, mz, hx, hy, hz
+
+
+@jit_inline
+def actuator_wrench(G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig: int,
+                    w: int) -> None:
+    """Actuator derivatives into ``d``; the rotors' action on the body into rows ``w``.
 
     ``w[0:3]``: force (FRD, N); ``w[3:6]``: moment without the body-rate part of the
     gyroscopic term (N m); ``w[6:9]``: ``H = sum_i J_p s_i n_i B_R_Ri e_z`` (N m s), so that the
     total moment is ``w[3:6] + omega x H``. The split is exact: the gyroscopic torque
-    ``J_p s_i n_i (omega + dalpha_i/dt e_x,i) x e_z,i`` is linear in ``omega``.
+    ``J_p s_i n_i (omega + dalpha_i/dt e_x,i) x e_z,i`` is linear in ``omega``. The tilts'
+    sines and cosines are read from rows ``trig`` (``tilt_sincos``).
     """
-    rotor_model = int(P[L.P_ROTOR_MODEL])
-    servo_model = int(P[L.P_SERVO_MODEL])
-    gyro = P[L.P_GYRO] != 0.0
-    react = P[L.P_SERVO_REACTION] != 0.0
-    jr, ja = P[L.P_JR], P[L.P_JA]
-    fx = fy = fz = mx = my = mz = hx = hy = hz = 0.0
-    for i in range(4):
-        dx[L.ROTOR0 + i] = _rotor_rate(x[L.ROTOR0 + i], u[L.CMD_ROTOR0 + i], P, rotor_model)
-        rate, dslot, acc = servo_motion(x[L.TILT0 + i], x[L.TILT_RATE0 + i],
-                                        u[L.CMD_TILT0 + i], P, servo_model)
-        dx[L.TILT0 + i] = rate
-        dx[L.TILT_RATE0 + i] = dslot
-        n = x[L.ROTOR0 + i]
-        al = x[L.TILT0 + i]
-        sal, cal = math.sin(al), math.cos(al)
-        n2 = n * n
-        r = rotor_wrench(P, i, n2 * sal, n2 * cal)
-        fx += r[0]
-        fy += r[1]
-        fz += r[2]
-        mx += r[3]
-        my += r[4]
-        mz += r[5]
-        if gyro or react:
-            ca, sa = P[L.P_ARM_COS0 + i], P[L.P_ARM_SIN0 + i]
-            # rotor-frame axes in the body: e_x = Rz(a) e_x, e_z = Rz(a) Rx(alpha) e_z
-            ezx, ezy, ezz = sa * sal, -ca * sal, cal
-            if react:
-                mx -= ja * acc * ca
-                my -= ja * acc * sa
-            if gyro:
-                h = jr * P[L.P_SPIN0 + i] * n
-                # tilt-rate part: h rate (e_x x e_z), e_x = [ca, sa, 0]
-                mx += h * rate * (sa * ezz)
-                my += h * rate * (-ca * ezz)
-                mz += h * rate * (ca * ezy - sa * ezx)
-                hx += h * ezx
-                hy += h * ezy
-                hz += h * ezz
-    return fx, fy, fz, mx, my, mz, hx, hy, hz
+    rotor_model = int(G[uidx((p + L.P_ROTOR_MODEL) * W + l)])
+    servo_model = int(G[uidx((p + L.P_SERVO_MODEL) * W + l)])
+    gyro = G[uidx((p + L.P_GYRO) * W + l)] != 0.0
+    react = G[uidx((p + L.P_SERVO_REACTION) * W + l)] != 0.0
+    jr, ja = G[uidx((p + L.P_JR) * W + l)], G[uidx((p + L.P_JA) * W + l)]
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    acc = _add_rotor(acc, G, l, x, u, p, d, trig, 0, rotor_model, servo_model, gyro, react,
+                     jr, ja)
+    acc = _add_rotor(acc, G, l, x, u, p, d, trig, 1, rotor_model, servo_model, gyro, react,
+                     jr, ja)
+    acc = _add_rotor(acc, G, l, x, u, p, d, trig, 2, rotor_model, servo_model, gyro, react,
+                     jr, ja)
+    acc = _add_rotor(acc, G, l, x, u, p, d, trig, 3, rotor_model, servo_model, gyro, react,
+                     jr, ja)
+    G[uidx(w * W + l)], G[uidx((w + 1) * W + l)], G[uidx((w + 2) * W + l)] = acc[0], acc[1], acc[2]
+    G[uidx((w + 3) * W + l)], G[uidx((w + 4) * W + l)], G[uidx((w + 5) * W + l)] = acc[3], acc[4], acc[5]
+    G[uidx((w + 6) * W + l)], G[uidx((w + 7) * W + l)], G[uidx((w + 8) * W + l)] = acc[6], acc[7], acc[8]
+
+
+@jit_inline
+def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, d: int,
+                          small_angle_possible: bool) -> None:
+    """Position, velocity, attitude and rate slots of ``d`` under the rotors' action in rows
+    ``w`` (see ``actuator_wrench``). ``small_angle_possible``: a compile-time constant, False
+    when no vehicle of the group uses the papers' eq. 9 kinematics (their trig calls would
+    keep the lane loop from vectorising)."""
+    qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
+    qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
+    w0, w1, w2 = G[uidx((x + L.WX) * W + l)], G[uidx((x + L.WY) * W + l)], G[uidx((x + L.WZ) * W + l)]
+    bp, bq, br = w0, w1, w2
+    if small_angle_possible:
+        if G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0:
+            phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
+            bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
+    m = G[uidx((p + L.P_MASS) * W + l)]
+    ax, ay, az = body_to_world(qw, qx, qy, qz, G[uidx(w * W + l)], G[uidx((w + 1) * W + l)],
+                               G[uidx((w + 2) * W + l)])
+    G[uidx((d + L.PX) * W + l)] = G[uidx((x + L.VX) * W + l)]
+    G[uidx((d + L.PY) * W + l)] = G[uidx((x + L.VY) * W + l)]
+    G[uidx((d + L.PZ) * W + l)] = G[uidx((x + L.VZ) * W + l)]
+    G[uidx((d + L.VX) * W + l)] = ax / m
+    G[uidx((d + L.VY) * W + l)] = ay / m
+    G[uidx((d + L.VZ) * W + l)] = az / m + G[uidx((p + L.P_G) * W + l)]
+    ixx, iyy = G[uidx((p + L.P_IXX) * W + l)], G[uidx((p + L.P_IYY) * W + l)]
+    izz = G[uidx((p + L.P_IZZ) * W + l)]
+    h0, h1, h2 = G[uidx((w + 6) * W + l)], G[uidx((w + 7) * W + l)], G[uidx((w + 8) * W + l)]
+    mx = G[uidx((w + 3) * W + l)] + w1 * h2 - w2 * h1
+    my = G[uidx((w + 4) * W + l)] + w2 * h0 - w0 * h2
+    mz = G[uidx((w + 5) * W + l)] + w0 * h1 - w1 * h0
+    if G[uidx((p + L.P_RIGID_COUPLING) * W + l)] != 0.0:
+        mx -= w1 * w2 * (izz - iyy)
+        my -= w2 * w0 * (ixx - izz)
+        mz -= w0 * w1 * (iyy - ixx)
+    G[uidx((d + L.WX) * W + l)] = mx / ixx
+    G[uidx((d + L.WY) * W + l)] = my / iyy
+    G[uidx((d + L.WZ) * W + l)] = mz / izz
+    G[uidx((d + L.QW) * W + l)] = 0.5 * (-qx * bp - qy * bq - qz * br)
+    G[uidx((d + L.QX) * W + l)] = 0.5 * (qw * bp + qy * br - qz * bq)
+    G[uidx((d + L.QY) * W + l)] = 0.5 * (qw * bq + qz * bp - qx * br)
+    G[uidx((d + L.QZ) * W + l)] = 0.5 * (qw * br + qx * bq - qy * bp)
+
+
+@jit_inline
+def actuators_frozen(G: np.ndarray, l: int, p: int) -> bool:
+    """True when no actuator has dynamics (ideal rotors and servos): their state and so the
+    rotors' action ``w`` stay constant over an integration step."""
+    return (int(G[uidx((p + L.P_ROTOR_MODEL) * W + l)]) == L.ROTOR_IDEAL
+            and int(G[uidx((p + L.P_SERVO_MODEL) * W + l)]) == L.SERVO_IDEAL)
+
+
+@jit_inline
+def attitude_state(G: np.ndarray, l: int, x: int, p: int) -> tuple[float, float, float,
+                                                                    float, float, float]:
+    """Euler angles (rad) and Euler rates (rad/s) of the state in rows ``x``, as controllers
+    see them.
+
+    Full variant: ``dTheta/dt = W(phi, theta) omega``. Simplified variant: the rate slots
+    hold the Euler rates already.
+    """
+    phi, theta, psi, sf, cf, st, ct = quat_to_euler_trig(
+        G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)], G[uidx((x + L.QY) * W + l)],
+        G[uidx((x + L.QZ) * W + l)])
+    pr, qr, rr = G[uidx((x + L.WX) * W + l)], G[uidx((x + L.WY) * W + l)], G[uidx((x + L.WZ) * W + l)]
+    if G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0:
+        return phi, theta, psi, pr, qr, rr
+    if abs(ct) < 1e-9:
+        ct = 1e-9 if ct >= 0.0 else -1e-9
+    tt = st / ct
+    return (phi, theta, psi, pr + sf * tt * qr + cf * tt * rr, cf * qr - sf * rr,
+            (sf * qr + cf * rr) / ct)
+
+
+# --- one vehicle: 1-D arrays packed into a group of one lane -----------------------------
+_X, _U, _P, _D, _TRIG, _WR = 0, L.NX, L.NX + L.NU, L.NX + L.NU + L.NP, 2 * L.NX + L.NU + L.NP, \
+    2 * L.NX + L.NU + L.NP + 8
+_ROWS = _WR + NACTION
+
+
+@jit_inline
+def load_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
+    """Copy vector ``v`` into lane ``l`` of the rows starting at ``row``."""
+    for k in range(v.shape[0]):
+        G[uidx((row + k) * W + l)] = v[k]
+
+
+@jit_inline
+def store_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
+    """Copy lane ``l`` of the rows starting at ``row`` into vector ``v``."""
+    for k in range(v.shape[0]):
+        v[k] = G[uidx((row + k) * W + l)]
+
+
+@jit_alloc
+def _one_vehicle(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
+    G = np.zeros(_ROWS * W)
+    load_rows(G, 0, _X, x)
+    load_rows(G, 0, _U, u)
+    load_rows(G, 0, _P, P)
+    tilt_sincos(G, 0, _X, _TRIG)
+    tilt_sincos_fixup(G, 0, _X, _TRIG)
+    actuator_wrench(G, 0, _X, _U, _P, _D, _TRIG, _WR)
+    return G
+
+
+@jit_alloc
+def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> None:
+    """Write ``dx/dt`` of the plant at state ``x`` under the held command ``u`` into ``dx``.
+
+    Time-invariant: the command carries all time dependence.
+    """
+    G = _one_vehicle(x, u, P)
+    rigid_body_derivative(G, 0, _X, _P, _WR, _D, True)
+    store_rows(G, 0, _D, dx)
 
 
 @jit_alloc
@@ -149,78 +330,20 @@ def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
                 out: np.ndarray) -> None:
     """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]`` at body
     rate ``omega`` (rad/s), gyroscopic and servo reaction terms included as the options say."""
-    w = actuator_wrench(x, u, P, np.empty(x.shape[0]))
+    G = _one_vehicle(x, u, P)
+    w = np.empty(NACTION)
+    store_rows(G, 0, _WR, w)
     out[0], out[1], out[2] = w[0], w[1], w[2]
     out[3] = w[3] + omega[1] * w[8] - omega[2] * w[7]
     out[4] = w[4] + omega[2] * w[6] - omega[0] * w[8]
     out[5] = w[5] + omega[0] * w[7] - omega[1] * w[6]
 
 
-@jit_inline
-def rigid_body_derivative(x: np.ndarray, P: np.ndarray, w: tuple[float, ...],
-                          dx: np.ndarray) -> None:
-    """Position, velocity, attitude and rate slots of ``dx`` under the rotors' action ``w``
-    (see ``actuator_wrench``)."""
-    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
-    w0, w1, w2 = x[L.WX], x[L.WY], x[L.WZ]
-    if P[L.P_SMALL_ANGLE] != 0.0:
-        phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
-        bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
-    else:
-        bp, bq, br = w0, w1, w2
-    m = P[L.P_MASS]
-    ax, ay, az = body_to_world(qw, qx, qy, qz, w[0], w[1], w[2])
-    dx[L.PX], dx[L.PY], dx[L.PZ] = x[L.VX], x[L.VY], x[L.VZ]
-    dx[L.VX] = ax / m
-    dx[L.VY] = ay / m
-    dx[L.VZ] = az / m + P[L.P_G]
-    ixx, iyy, izz = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
-    mx = w[3] + w1 * w[8] - w2 * w[7]
-    my = w[4] + w2 * w[6] - w0 * w[8]
-    mz = w[5] + w0 * w[7] - w1 * w[6]
-    if P[L.P_RIGID_COUPLING] != 0.0:
-        mx -= w1 * w2 * (izz - iyy)
-        my -= w2 * w0 * (ixx - izz)
-        mz -= w0 * w1 * (iyy - ixx)
-    dx[L.WX] = mx / ixx
-    dx[L.WY] = my / iyy
-    dx[L.WZ] = mz / izz
-    dx[L.QW] = 0.5 * (-qx * bp - qy * bq - qz * br)
-    dx[L.QX] = 0.5 * (qw * bp + qy * br - qz * bq)
-    dx[L.QY] = 0.5 * (qw * bq + qz * bp - qx * br)
-    dx[L.QZ] = 0.5 * (qw * br + qx * bq - qy * bp)
-
-
-@jit
-def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> None:
-    """Write ``dx/dt`` of the plant at state ``x`` under the held command ``u`` into ``dx``.
-
-    Time-invariant: the command carries all time dependence.
-    """
-    rigid_body_derivative(x, P, actuator_wrench(x, u, P, dx), dx)
-
-
-@jit
-def actuators_frozen(P: np.ndarray) -> bool:
-    """True when no actuator has dynamics (ideal rotors and servos): their state and so the
-    rotors' action ``w`` stay constant over an integration step."""
-    return int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL and int(P[L.P_SERVO_MODEL]) == L.SERVO_IDEAL
-
-
-@jit_inline
-def attitude_state(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float, float,
-                                                           float]:
-    """Euler angles (rad) and Euler rates (rad/s) of state ``x``, as controllers see them.
-
-    Full variant: ``dTheta/dt = W(phi, theta) omega``. Simplified variant: the rate slots
-    hold the Euler rates already.
-    """
-    phi, theta, psi, sf, cf, st, ct = quat_to_euler_trig(x[L.QW], x[L.QX], x[L.QY], x[L.QZ])
-    p, q, r = x[L.WX], x[L.WY], x[L.WZ]
-    if P[L.P_SMALL_ANGLE] != 0.0:
-        return phi, theta, psi, p, q, r
-    if abs(ct) < 1e-9:
-        ct = 1e-9 if ct >= 0.0 else -1e-9
-    tt = st / ct
-    return (phi, theta, psi, p + sf * tt * q + cf * tt * r, cf * q - sf * r,
-            (sf * q + cf * r) / ct)
+@jit_alloc
+def attitude_of(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float,
+                                                               float, float]:
+    """``attitude_state`` of one vehicle's state ``x`` and parameters ``P`` (1-D)."""
+    G = np.zeros((L.NX + L.NP) * W)
+    load_rows(G, 0, 0, x)
+    load_rows(G, 0, L.NX, P)
+    return attitude_state(G, 0, 0, L.NX)

@@ -1,6 +1,6 @@
 """Batched simulation: many vehicles at once, each with its own initial state, plant
 parameters and reference, in parallel threads, through the same compiled closed loop as a
-single run (``closed_loop.run_batch`` calls ``run_closed_loop`` per vehicle).
+single run (``closed_loop.run_group``, groups of ``layout.LANES`` vehicles in lock step).
 
 Memory stays bounded with ``record="summary"``: only the final states and the running
 summary (``closed_loop.S_*``) are kept. ``record="full"`` keeps every ``sample_every``-th
@@ -17,9 +17,8 @@ from .. import layout as L
 from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
-from .closed_loop import (CONTROLLER_KINDS, NSUM,
-                          S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES, run_batch,
-                          run_batch_serial)
+from .closed_loop import (CONTROLLER_KINDS, NSUM, S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES,
+                          run_batch)
 from .simulate import _STATUS_CODES, Status, limits_vector
 
 
@@ -115,8 +114,7 @@ class PreparedBatch:
         status = np.zeros(n, dtype=np.int64)
         steps = np.zeros(n, dtype=np.int64)
         n_rec = np.zeros(n, dtype=np.int64)
-        kernel = run_batch if n > 1 else run_batch_serial
-        kernel(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
+        run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
                self.n_steps, self.control_every, self.sample_every, self.limits, rec_x, rec_u,
                rec_r, rec_aux, summary, status, steps, n_rec)
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)

@@ -1,11 +1,20 @@
 """The compiled closed loop: reference, controller at its own rate (command held between
-updates), plant integrated by RK4, failure checks, recording. One kernel serves one vehicle
-(``run_closed_loop``) and a batch (``run_batch``, which calls it for each vehicle in
-parallel; ``run_batch_serial`` on the calling thread), so a vehicle gives bit-for-bit the
-same trajectory alone or in a batch.
+updates), plant integrated by RK4, failure checks, recording.
+
+One kernel, ``run_group``, flies a group of up to ``layout.LANES`` vehicles in lock step:
+every vector of every vehicle is a row of one flat array (``G_*`` below), and each part of a
+step (reference, controller, command, RK4 stages, checks) is a loop over the group's lanes
+that LLVM compiles to SIMD instructions, several vehicles per instruction. Vehicles fail
+alone: a failing vehicle is retired (its final state, summary, status and step count written
+out) and its lane goes on computing from a harmless state whose results nobody reads. A
+single run is a group of one lane (``run_closed_loop``, ``simulate``); a batch is split into
+groups shared out among threads (``run_batch``; with ``parallel=False`` on the calling
+thread).
+The arithmetic of a lane does not depend on the others or on the lane's position, so a
+vehicle gives bit-for-bit the same trajectory alone or in a batch.
 
 The per-step kernels run without numba's runtime (``_jit.jit``): they allocate nothing and
-do no reference counting; ``run_closed_loop`` allocates their scratch and checks the arrays'
+do no reference counting; the batch drivers allocate the group arrays and check the arrays'
 shapes, since the kernels do no bounds checking.
 """
 
@@ -17,15 +26,16 @@ import numba
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_alloc, jit_inline
+from .._jit import jit, jit_alloc, jit_inline, uidx
 from ..control.allocation import FLAG_ROTOR_LIMIT
-from ..control.common import NC  # noqa: F401  (re-exported: the controller vector length)
-from ..control.lqr import lqr_control
-from ..control.smc import smc_control
+from ..control.common import NC
+from ..control.lqr import lqr_law
+from ..control.smc import smc_law, smc_prepare
 from ..elementary import atan2
 from ..frames import euler_quat_components
-from ..references import reference
-from .integrate import rk4_advance
+from ..models.dynamics import NACTION, load_rows, store_rows
+from ..references import NRP, reference
+from .integrate import group_flags, rk4_group
 
 CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = 0, 1, 2
 CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQR}
@@ -44,55 +54,99 @@ NLIM = 3
 NSUM = 8
 
 
+W = L.LANES
+
+# rows of a group array: each vector of each vehicle, then the step's scratch
+G_X = 0                         # state (NX)
+G_U = G_X + L.NX                # command held (NU)
+G_P = G_U + L.NU                # plant parameters (NP)
+G_C = G_P + L.NP                # controller vector (NC)
+G_RP = G_C + NC                 # reference parameters (NRP)
+G_R = G_RP + NRP                # reference at the last evaluation (NR)
+G_AUX = G_R + L.NR              # controller diagnostics (NAUX)
+G_K1 = G_AUX + L.NAUX           # RK4 stages (NX each) and stage state
+G_K2 = G_K1 + L.NX
+G_K3 = G_K2 + L.NX
+G_K4 = G_K3 + L.NX
+G_T = G_K4 + L.NX
+G_TRIG = G_T + L.NX             # sines and cosines of the four tilts (8)
+G_W = G_TRIG + 8                # the rotors' action (NACTION)
+G_SUM = G_W + NACTION           # running summary (NSUM)
+G_CACHE = G_SUM + NSUM          # last reference attitude and its quaternion (7; qw = 0: none)
+G_YAW = G_CACHE + 7             # sine and cosine of the reference yaw (SMC)
+G_CHK = G_YAW + 2               # status code of the last check
+G_LIVE = G_CHK + 1              # 1 while the lane's vehicle flies, 0 once retired
+G_STATUS = G_LIVE + 1           # the vehicle's status code at this step
+G_ROWS = G_STATUS + 1
+
+
 @jit_inline
-def control_step(kind: int, x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray,
-                 u: np.ndarray, aux: np.ndarray) -> None:
-    """Run controller ``kind`` once: write command ``u`` and diagnostics ``aux``."""
+def control_step(kind: int, G: np.ndarray, nl: int) -> None:
+    """Run controller ``kind`` once for lanes ``0:nl``: command rows ``G_U`` and
+    diagnostics ``G_AUX``."""
     if kind == CTRL_SMC:
-        smc_control(x, r, P, C, u, aux)
+        for l in range(nl):
+            smc_prepare(G, l, G_R, G_YAW)
+        for l in range(nl):
+            smc_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX, G_YAW)
     elif kind == CTRL_LQR:
-        lqr_control(x, r, P, C, u, aux)
+        for l in range(nl):
+            lqr_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX)
     else:
         for i in range(L.NU):
-            u[i] = C[i]
+            for l in range(nl):
+                G[uidx((G_U + i) * W + l)] = G[uidx((G_C + i) * W + l)]
         for i in range(L.NAUX):
-            aux[i] = 0.0
+            for l in range(nl):
+                G[uidx((G_AUX + i) * W + l)] = 0.0
 
 
 @jit_inline
-def apply_command(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> None:
-    """Ideal actuators reach their command at once: write it into the state."""
-    if int(P[L.P_ROTOR_MODEL]) == L.ROTOR_IDEAL:
-        for i in range(4):
-            x[L.ROTOR0 + i] = u[L.CMD_ROTOR0 + i]
-    if int(P[L.P_SERVO_MODEL]) == L.SERVO_IDEAL:
-        for i in range(4):
-            x[L.TILT0 + i] = u[L.CMD_TILT0 + i]
-            x[L.TILT_RATE0 + i] = 0.0
-
-
-NWORK = 6
-"""Rows of the closed loop's scratch array ``work`` (``(NWORK, NX)``): RK4 stages 0-3, the
-RK4 stage state 4, and row 5 caching the reference attitude's quaternion for the summary
-(``[phi, theta, psi, qw, qx, qy, qz]`` of the last reference attitude seen; ``qw = 0``
-marks it empty)."""
+def _apply_rotor(G: np.ndarray, l: int, i: int, rotor_ideal: bool, servo_ideal: bool) -> None:
+    n = G[uidx((G_X + L.ROTOR0 + i) * W + l)]
+    a = G[uidx((G_X + L.TILT0 + i) * W + l)]
+    rate = G[uidx((G_X + L.TILT_RATE0 + i) * W + l)]
+    G[uidx((G_X + L.ROTOR0 + i) * W + l)] = (G[uidx((G_U + L.CMD_ROTOR0 + i) * W + l)]
+                                             if rotor_ideal else n)
+    G[uidx((G_X + L.TILT0 + i) * W + l)] = (G[uidx((G_U + L.CMD_TILT0 + i) * W + l)]
+                                            if servo_ideal else a)
+    G[uidx((G_X + L.TILT_RATE0 + i) * W + l)] = 0.0 if servo_ideal else rate
 
 
 @jit_inline
-def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray, cache: np.ndarray) -> None:
+def apply_command(G: np.ndarray, l: int) -> None:
+    """Ideal actuators reach their command at once: write it into the state (the rotors
+    unrolled by hand, so that a loop of it over the lanes vectorises)."""
+    rotor_ideal = int(G[uidx((G_P + L.P_ROTOR_MODEL) * W + l)]) == L.ROTOR_IDEAL
+    servo_ideal = int(G[uidx((G_P + L.P_SERVO_MODEL) * W + l)]) == L.SERVO_IDEAL
+    _apply_rotor(G, l, 0, rotor_ideal, servo_ideal)
+    _apply_rotor(G, l, 1, rotor_ideal, servo_ideal)
+    _apply_rotor(G, l, 2, rotor_ideal, servo_ideal)
+    _apply_rotor(G, l, 3, rotor_ideal, servo_ideal)
+
+
+@jit_inline
+def _summarise(G: np.ndarray, l: int) -> None:
+    x, r, sm, cache = G_X, G_R, G_SUM, G_CACHE
     e2 = 0.0
     for k in range(3):
-        e2 += (x[L.PX + k] - r[L.R_POS0 + k]) ** 2
-    summary[S_POS_SQ] += e2
-    summary[S_POS_MAX] = max(summary[S_POS_MAX], math.sqrt(e2))
-    qw, qx, qy, qz = x[L.QW], x[L.QX], x[L.QY], x[L.QZ]
+        e2 += (G[uidx((x + L.PX + k) * W + l)] - G[uidx((r + L.R_POS0 + k) * W + l)]) ** 2
+    G[uidx((sm + S_POS_SQ) * W + l)] += e2
+    G[uidx((sm + S_POS_MAX) * W + l)] = max(G[uidx((sm + S_POS_MAX) * W + l)], math.sqrt(e2))
+    qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
+    qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
     # attitude error: angle of R_ref^T R (rad), independent of the Euler split; the
     # reference's quaternion is recomputed only when its attitude changes
-    a0, a1, a2 = r[L.R_ATT0], r[L.R_ATT0 + 1], r[L.R_ATT0 + 2]
-    if cache[3] == 0.0 or cache[0] != a0 or cache[1] != a1 or cache[2] != a2:
-        cache[0], cache[1], cache[2] = a0, a1, a2
-        cache[3], cache[4], cache[5], cache[6] = euler_quat_components(a0, a1, a2)
-    rw, rx, ry, rz = cache[3], cache[4], cache[5], cache[6]
+    a0, a1 = G[uidx((r + L.R_ATT0) * W + l)], G[uidx((r + L.R_ATT0 + 1) * W + l)]
+    a2 = G[uidx((r + L.R_ATT0 + 2) * W + l)]
+    if (G[uidx((cache + 3) * W + l)] == 0.0 or G[uidx(cache * W + l)] != a0
+            or G[uidx((cache + 1) * W + l)] != a1 or G[uidx((cache + 2) * W + l)] != a2):
+        G[uidx(cache * W + l)], G[uidx((cache + 1) * W + l)], G[uidx((cache + 2) * W + l)] = a0, a1, a2
+        c = euler_quat_components(a0, a1, a2)
+        for k in range(4):
+            G[uidx((cache + 3 + k) * W + l)] = c[k]
+    rw, rx = G[uidx((cache + 3) * W + l)], G[uidx((cache + 4) * W + l)]
+    ry, rz = G[uidx((cache + 5) * W + l)], G[uidx((cache + 6) * W + l)]
     # q_ref^* (x) q = [ew, ev]; angle 2 atan2(|ev|, |ew|): accurate to about 1e-16 rad for
     # small errors, where 2 acos(ew) loses half the digits, and for a quaternion of any norm
     ew = rw * qw + rx * qx + ry * qy + rz * qz
@@ -100,177 +154,324 @@ def _summarise(x: np.ndarray, r: np.ndarray, summary: np.ndarray, cache: np.ndar
     ey = rw * qy - qw * ry - (rz * qx - rx * qz)
     ez = rw * qz - qw * rz - (rx * qy - ry * qx)
     ang = 2.0 * atan2(math.sqrt(ex * ex + ey * ey + ez * ez), abs(ew))
-    summary[S_ATT_SQ] += ang * ang
-    summary[S_ATT_MAX] = max(summary[S_ATT_MAX], ang)
+    G[uidx((sm + S_ATT_SQ) * W + l)] += ang * ang
+    G[uidx((sm + S_ATT_MAX) * W + l)] = max(G[uidx((sm + S_ATT_MAX) * W + l)], ang)
     for i in range(4):
-        summary[S_ROTOR_MAX] = max(summary[S_ROTOR_MAX], x[L.ROTOR0 + i])
-        summary[S_TILT_MAX] = max(summary[S_TILT_MAX], abs(x[L.TILT0 + i]))
-    summary[S_SAMPLES] += 1.0
+        G[uidx((sm + S_ROTOR_MAX) * W + l)] = max(G[uidx((sm + S_ROTOR_MAX) * W + l)],
+                                            G[uidx((x + L.ROTOR0 + i) * W + l)])
+        G[uidx((sm + S_TILT_MAX) * W + l)] = max(G[uidx((sm + S_TILT_MAX) * W + l)],
+                                           abs(G[uidx((x + L.TILT0 + i) * W + l)]))
+    G[uidx((sm + S_SAMPLES) * W + l)] += 1.0
+
+
+@jit_alloc
+def summary_sample(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
+    """Add one sample of state ``x`` against reference ``r`` to ``summary`` (``S_*``), as the
+    closed loop does at each summary step."""
+    G = np.zeros(G_ROWS * W)
+    load_rows(G, 0, G_X, x)
+    load_rows(G, 0, G_R, r)
+    load_rows(G, 0, G_SUM, summary)
+    _summarise(G, 0)
+    store_rows(G, 0, G_SUM, summary)
 
 
 @jit_inline
-def _flags(kind: int, aux: np.ndarray) -> int:
+def _flags(kind: int, G: np.ndarray, l: int) -> int:
     if kind == CTRL_LQR:
-        return int(aux[6])
+        return int(G[uidx((G_AUX + 6) * W + l)])
     if kind == CTRL_SMC:
-        return int(aux[7])
+        return int(G[uidx((G_AUX + 7) * W + l)])
     return 0
 
 
 @jit_inline
-def _check(x: np.ndarray, P: np.ndarray, limits: np.ndarray) -> int:
-    for i in range(x.shape[0]):
-        if not math.isfinite(x[i]):
-            return STATUS_NONFINITE
-    for i in range(4):
-        if x[L.ROTOR0 + i] > P[L.P_NMAX] * (1.0 + 1e-6):
-            return STATUS_OVERSPEED
-    qx, qy = x[L.QX], x[L.QY]
-    r33 = 1.0 - 2.0 * (qx * qx + qy * qy)   # cosine of the tilt of body z from world z
-    if r33 < limits[LIM_FLIP_COS]:
-        return STATUS_FLIP
-    return STATUS_OK
+def _check(G: np.ndarray, nl: int, flip_cos: float) -> None:
+    # status code of each lane's state into row G_CHK; loops over the lanes innermost and
+    # no early exit, so that they vectorise
+    for l in range(nl):
+        G[uidx(G_CHK * W + l)] = 0.0
+    for i in range(L.NX):
+        for l in range(nl):
+            bad = not math.isfinite(G[uidx((G_X + i) * W + l)])
+            G[uidx(G_CHK * W + l)] = 1.0 if bad else G[uidx(G_CHK * W + l)]
+    for l in range(nl):
+        nmax = G[uidx((G_P + L.P_NMAX) * W + l)] * (1.0 + 1e-6)
+        over = ((G[uidx((G_X + L.ROTOR0) * W + l)] > nmax) | (G[uidx((G_X + L.ROTOR0 + 1) * W + l)] > nmax)
+                | (G[uidx((G_X + L.ROTOR0 + 2) * W + l)] > nmax)
+                | (G[uidx((G_X + L.ROTOR0 + 3) * W + l)] > nmax))
+        qx, qy = G[uidx((G_X + L.QX) * W + l)], G[uidx((G_X + L.QY) * W + l)]
+        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)   # cosine of the tilt of body z from world z
+        code = STATUS_FLIP if r33 < flip_cos else STATUS_OK
+        code = STATUS_OVERSPEED if over else code
+        G[uidx(G_CHK * W + l)] = STATUS_NONFINITE if G[uidx(G_CHK * W + l)] != 0.0 else code
+
+
+@jit_inline
+def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.ndarray,
+            rec_r: np.ndarray, rec_aux: np.ndarray) -> None:
+    for i in range(L.NX):
+        rec_x[b, n, i] = G[uidx((G_X + i) * W + l)]
+    for i in range(L.NU):
+        rec_u[b, n, i] = G[uidx((G_U + i) * W + l)]
+    for i in range(L.NR):
+        rec_r[b, n, i] = G[uidx((G_R + i) * W + l)]
+    for i in range(L.NAUX):
+        rec_aux[b, n, i] = G[uidx((G_AUX + i) * W + l)]
+
+
+@jit_inline
+def _retire(G: np.ndarray, l: int, b: int, k: int, X: np.ndarray, summary: np.ndarray,
+            status: np.ndarray, steps: np.ndarray, failed: bool) -> None:
+    # the vehicle in lane l is done at step k: write out what it leaves; a failed one's
+    # lane flies on from rest at the origin (finite numbers, read by nobody)
+    for i in range(L.NX):
+        X[b, i] = G[uidx((G_X + i) * W + l)]
+    for i in range(NSUM):
+        summary[b, i] = G[uidx((G_SUM + i) * W + l)]
+    status[b] = int(G[uidx(G_STATUS * W + l)])
+    steps[b] = k
+    G[uidx(G_LIVE * W + l)] = 0.0
+    if failed:
+        for i in range(L.NX):
+            G[uidx((G_X + i) * W + l)] = 0.0
+        G[uidx((G_X + L.QW) * W + l)] = 1.0
+
+
+@jit
+def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt: float,
+              k0: int, n_steps: int, last: bool, ctrl_every: int, rec_every: int,
+              limits: np.ndarray, X: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
+              rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
+              status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> int:
+    """Steps ``k0 .. n_steps`` of the vehicles ``b0 .. b0 + nl`` in lanes ``0:nl`` of group
+    array ``G`` (``new_group``); returns the step reached.
+
+    Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*[b]``
+    (``rec_every = 0``: record nothing; at most ``rec_x.shape[1]`` per vehicle, counted in
+    ``n_rec[b]``); at a failure the failing state is recorded too. A sample is taken after
+    the controller update of its step. Resumable: ``G`` keeps everything between calls, so
+    a run may be cut into segments; the sample at a segment's end ``n_steps`` is taken by
+    the next segment, at its ``k0``, and only the run's ``last`` segment records its end and
+    retires the vehicles still flying (``X[b]``, ``summary[b]``, ``status[b]``,
+    ``steps[b]`` are written when a vehicle is retired). The arrays' shapes are not checked
+    here (``run_batch`` does)."""
+    cap = rec_x.shape[1]
+    summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
+    flip_cos = limits[LIM_FLIP_COS]
+    overspeed_fails = limits[LIM_OVERSPEED_FAILS] != 0.0
+    frozen, small = group_flags(G, nl, G_P)
+    live = 0
+    for l in range(nl):
+        live += int(G[uidx(G_LIVE * W + l)])
+    k = k0
+    while live > 0:
+        t = k * dt
+        do_ctrl = (k % ctrl_every == 0) and k < n_steps
+        do_rec = rec_every > 0 and k % rec_every == 0 and (k < n_steps or last)
+        if do_ctrl or do_rec:
+            for l in range(nl):
+                reference(t, ref_kind, G, l, G_RP, G_R)
+        failing = False
+        if do_ctrl:
+            control_step(ctrl_kind, G, nl)
+            for l in range(nl):
+                code = STATUS_OK
+                fl = _flags(ctrl_kind, G, l)
+                if overspeed_fails and (fl & FLAG_ROTOR_LIMIT):
+                    code = STATUS_OVERSPEED
+                for i in range(L.NU):
+                    if not math.isfinite(G[uidx((G_U + i) * W + l)]):
+                        code = STATUS_NONFINITE
+                G[uidx(G_STATUS * W + l)] = code
+                failing = failing or (code != STATUS_OK and G[uidx(G_LIVE * W + l)] != 0.0)
+                s = G_SUM + S_FLAGS
+                G[uidx(s * W + l)] = float(int(G[uidx(s * W + l)]) | fl)
+            for l in range(nl):
+                apply_command(G, l)
+            if k % summary_every == 0:
+                for l in range(nl):
+                    _summarise(G, l)
+        if do_rec or failing:
+            for l in range(nl):
+                b = b0 + l
+                if G[uidx(G_LIVE * W + l)] != 0.0 and n_rec[b] < cap and (
+                        do_rec or G[uidx(G_STATUS * W + l)] != STATUS_OK):
+                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
+                    n_rec[b] += 1
+        if failing:
+            for l in range(nl):
+                if G[uidx(G_LIVE * W + l)] != 0.0 and G[uidx(G_STATUS * W + l)] != STATUS_OK:
+                    _retire(G, l, b0 + l, k, X, summary, status, steps, True)
+                    live -= 1
+        if live == 0 or k >= n_steps:
+            break
+        rk4_group(G, nl, dt, G_X, G_U, G_P, G_K1, G_K2, G_K3, G_K4, G_T, G_TRIG, G_W,
+                  frozen, small)
+        k += 1
+        _check(G, nl, flip_cos)
+        for l in range(nl):
+            if G[uidx(G_CHK * W + l)] != STATUS_OK and G[uidx(G_LIVE * W + l)] != 0.0:
+                b = b0 + l
+                G[uidx(G_STATUS * W + l)] = G[uidx(G_CHK * W + l)]
+                if n_rec[b] < cap:
+                    reference(k * dt, ref_kind, G, l, G_RP, G_R)
+                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
+                    n_rec[b] += 1
+                _retire(G, l, b, k, X, summary, status, steps, True)
+                live -= 1
+    if last and k >= n_steps:
+        for l in range(nl):
+            if G[uidx(G_LIVE * W + l)] != 0.0:
+                _retire(G, l, b0 + l, k, X, summary, status, steps, False)
+    return k
+
+
+@jit
+def fill_group(G: np.ndarray, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
+               b0: int, nl: int) -> None:
+    """Reset group array ``G`` (``G_ROWS * LANES``) to the vehicles ``b0 .. b0 + nl`` of the
+    batch arrays ``X`` (states), ``P`` (plant parameters), ``C`` (controller vectors) and
+    ``Rp`` (reference parameters) in lanes ``0:nl``, all flying, summaries zero."""
+    for i in range(G.shape[0]):
+        G[i] = 0.0
+    for l in range(nl):
+        b = b0 + l
+        load_rows(G, l, G_X, X[b])
+        load_rows(G, l, G_P, P[b])
+        load_rows(G, l, G_C, C[b])
+        load_rows(G, l, G_RP, Rp[b])
+        G[uidx(G_LIVE * W + l)] = 1.0
+
+
+def new_group(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray, b0: int,
+              nl: int) -> np.ndarray:
+    """A group array (``G_*``) filled by ``fill_group``."""
+    G = np.empty(G_ROWS * W)
+    fill_group(G, X, P, C, Rp, b0, nl)
+    return G
+
+
+@jit
+def _run_group_of(g: int, G: np.ndarray, X: np.ndarray, P: np.ndarray, ctrl_kind: int,
+                  C: np.ndarray, ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+                  ctrl_every: int, rec_every: int, limits: np.ndarray, rec_x: np.ndarray,
+                  rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
+                  summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                  n_rec: np.ndarray) -> None:
+    # group g of the batch, flown in the thread's own group array G
+    b0 = g * W
+    nl = min(W, X.shape[0] - b0)
+    fill_group(G, X, P, C, Rp, b0, nl)
+    for l in range(nl):
+        n_rec[b0 + l] = 0
+    run_group(G, nl, b0, ctrl_kind, ref_kind, dt, 0, n_steps, True, ctrl_every, rec_every,
+              limits, X, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+
+
+def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
+                       limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
+                       rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
+                       status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
+    """Raise ``ValueError`` unless the batch arrays have the shapes and types the kernels
+    assume (they do no bounds checking)."""
+    n = X.shape[0]
+    want = {"X": (X, (n, L.NX)), "P": (P, (n, L.NP)), "C": (C, (n, NC)),
+            "Rp": (Rp, (n, NRP)), "limits": (limits, (NLIM,)), "summary": (summary, (n, NSUM))}
+    cap = rec_x.shape[1] if rec_x.ndim == 3 else -1
+    want.update({"rec_x": (rec_x, (n, cap, L.NX)), "rec_u": (rec_u, (n, cap, L.NU)),
+                 "rec_r": (rec_r, (n, cap, L.NR)), "rec_aux": (rec_aux, (n, cap, L.NAUX))})
+    for name, (a, shape) in want.items():
+        if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
+            raise ValueError(f"{name} must be a C-contiguous float64 array of shape {shape}, "
+                             f"got {a.dtype} {a.shape}")
+    for name, a in (("status", status), ("steps", steps), ("n_rec", n_rec)):
+        if a.shape != (n,) or a.dtype != np.int64:
+            raise ValueError(f"{name} must be an int64 array of shape ({n},)")
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _run_batch_parallel(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                        ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+                        ctrl_every: int, rec_every: int, limits: np.ndarray,
+                        rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                        rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+                        steps: np.ndarray, n_rec: np.ndarray, n_workers: int) -> None:
+    # worker t flies groups t, t + n_workers, ... in one group array of its own (memory
+    # stays bounded whatever the batch size)
+    n_groups = (X.shape[0] + W - 1) // W
+    for t in numba.prange(n_workers):
+        G = np.empty(G_ROWS * W)
+        for g in range(t, n_groups, n_workers):
+            _run_group_of(g, G, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
+                          rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
+                          steps, n_rec)
 
 
 @jit_alloc
+def _run_batch_serial(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
+                      ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+                      ctrl_every: int, rec_every: int, limits: np.ndarray,
+                      rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                      rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+                      steps: np.ndarray, n_rec: np.ndarray) -> None:
+    G = np.empty(G_ROWS * W)
+    for g in range((X.shape[0] + W - 1) // W):
+        _run_group_of(g, G, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
+                      rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps,
+                      n_rec)
+
+
+def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
+              Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
+              limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+              rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+              steps: np.ndarray, n_rec: np.ndarray, parallel: bool = True) -> None:
+    """Simulate every row of ``X`` (changed in place to the final states), groups of
+    ``layout.LANES`` vehicles shared out among numba's threads (``parallel=False``, or a
+    single group: on the calling thread; for a single group, handing the work to a worker
+    thread costs more than it saves: through the parallel kernel a 2,000-step run of one
+    vehicle took anywhere from 1.3 to 5.6 ms here, on this thread 1.3 ms).
+
+    Per-vehicle arrays have a leading batch axis; ``rec_*`` may have a zero-length sample
+    axis to keep only ``summary`` and the final states. ``summary`` is accumulated from
+    zero; ``status``, ``steps`` and ``n_rec`` are written.
+    """
+    check_batch_arrays(X, P, C, Rp, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
+                       steps, n_rec)
+    if ctrl_every < 1 or rec_every < 0 or n_steps < 0:
+        raise ValueError("ctrl_every must be >= 1, rec_every >= 0 and n_steps >= 0")
+    summary[:] = 0.0
+    n_workers = min(numba.get_num_threads(), (X.shape[0] + W - 1) // W)
+    if parallel and n_workers > 1:
+        _run_batch_parallel(X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
+                            rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
+                            steps, n_rec, n_workers)
+    else:
+        _run_batch_serial(X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
+                          rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
+                          steps, n_rec)
+
+
 def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                     ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
                     ctrl_every: int, rec_every: int, limits: np.ndarray,
                     rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
                     rec_aux: np.ndarray, summary: np.ndarray) -> tuple[int, int, int]:
-    """Simulate one vehicle from state ``x`` (changed in place to the final state).
+    """Simulate one vehicle from state ``x`` (changed in place to the final state): a batch
+    of one (``run_batch``) on 1-D arrays.
 
     Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*``
     (``rec_every = 0``: record nothing); at a failure the failing state is recorded too.
     ``summary`` is zeroed first. Returns ``(status, steps_done, samples_recorded)``.
     """
-    if limits.shape[0] != NLIM:
-        raise ValueError("limits must have NLIM entries")
-    if (x.shape[0] != L.NX or rec_x.shape[1] != L.NX or rec_u.shape[1] != L.NU
-            or rec_r.shape[1] != L.NR or rec_aux.shape[1] != L.NAUX or summary.shape[0] != NSUM
-            or rec_u.shape[0] < rec_x.shape[0] or rec_r.shape[0] < rec_x.shape[0]
-            or rec_aux.shape[0] < rec_x.shape[0]):
-        raise ValueError("state, recording or summary array of the wrong shape")
-    u = np.zeros(L.NU)
-    aux = np.zeros(L.NAUX)
-    r = np.zeros(L.NR)
-    work = np.zeros((NWORK, L.NX))
-    summary[:] = 0.0
-    return run_segment(x, P, ctrl_kind, C, ref_kind, Rp, dt, 0, n_steps, True, ctrl_every,
-                       rec_every, limits, rec_x, rec_u, rec_r, rec_aux, 0, summary, u, aux,
-                       r, work)
-
-
-@jit_inline
-def _record(n: int, x: np.ndarray, u: np.ndarray, r: np.ndarray, aux: np.ndarray,
-            rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-            rec_aux: np.ndarray) -> None:
-    for i in range(L.NX):
-        rec_x[n, i] = x[i]
-    for i in range(L.NU):
-        rec_u[n, i] = u[i]
-    for i in range(L.NR):
-        rec_r[n, i] = r[i]
-    for i in range(L.NAUX):
-        rec_aux[n, i] = aux[i]
-
-
-@jit
-def run_segment(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
-                ref_kind: int, Rp: np.ndarray, dt: float, k0: int, n_steps: int,
-                last: bool, ctrl_every: int, rec_every: int, limits: np.ndarray,
-                rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                rec_aux: np.ndarray, n_rec: int, summary: np.ndarray, u: np.ndarray,
-                aux: np.ndarray, r: np.ndarray, work: np.ndarray) -> tuple[int, int, int]:
-    """Steps ``k0 .. n_steps`` of ``run_closed_loop``, resumable: ``u``/``aux`` hold the
-    command between calls, ``n_rec`` counts samples already in ``rec_*``. A sample is taken
-    after the controller update of its step, so the sample at a segment's end ``n_steps`` is
-    taken by the next segment, at its ``k0``; only the run's ``last`` segment records its
-    end. The arrays' shapes are not checked here (``run_closed_loop`` does). ``r`` (``NR``)
-    and ``work``
-    (``(NWORK, NX)``, zeroed before the first segment) are scratch: this kernel allocates
-    nothing."""
-    k1, k2, k3, k4, tmp = work[0], work[1], work[2], work[3], work[4]
-    cap = rec_x.shape[0]
-    summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
-    status = STATUS_OK
-    k = k0
-    while True:
-        t = k * dt
-        do_ctrl = (k % ctrl_every == 0) and k < n_steps
-        do_rec = (rec_every > 0 and k % rec_every == 0 and n_rec < cap
-                  and (k < n_steps or last))
-        if do_ctrl or do_rec:
-            reference(t, ref_kind, Rp, r)
-        if do_ctrl:
-            control_step(ctrl_kind, x, r, P, C, u, aux)
-            if limits[LIM_OVERSPEED_FAILS] != 0.0 and (_flags(ctrl_kind, aux)
-                                                       & FLAG_ROTOR_LIMIT):
-                status = STATUS_OVERSPEED
-            for i in range(L.NU):
-                if not math.isfinite(u[i]):
-                    status = STATUS_NONFINITE
-            apply_command(x, u, P)
-            summary[S_FLAGS] = float(int(summary[S_FLAGS]) | _flags(ctrl_kind, aux))
-            if k % summary_every == 0:
-                _summarise(x, r, summary, work[5])
-        if do_rec or (status != STATUS_OK and n_rec < cap):
-            _record(n_rec, x, u, r, aux, rec_x, rec_u, rec_r, rec_aux)
-            n_rec += 1
-        if status != STATUS_OK or k >= n_steps:
-            break
-        rk4_advance(x, u, P, dt, k1, k2, k3, k4, tmp)
-        k += 1
-        status = _check(x, P, limits)
-        if status != STATUS_OK:
-            if n_rec < cap:
-                reference(k * dt, ref_kind, Rp, r)
-                _record(n_rec, x, u, r, aux, rec_x, rec_u, rec_r, rec_aux)
-                n_rec += 1
-            break
-    return status, k, n_rec
-
-
-@jit_alloc
-def _run_vehicle(b: int, X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
-                 ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int,
-                 rec_every: int, limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
-                 rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
-                 status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
-    s, k, n = run_closed_loop(X[b], P[b], ctrl_kind, C[b], ref_kind, Rp[b], dt, n_steps,
-                              ctrl_every, rec_every, limits, rec_x[b], rec_u[b], rec_r[b],
-                              rec_aux[b], summary[b])
-    status[b] = s
-    steps[b] = k
-    n_rec[b] = n
-
-
-@numba.njit(cache=True, parallel=True, nogil=True)
-def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
-              Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
-              limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-              rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-              steps: np.ndarray, n_rec: np.ndarray) -> None:
-    """``run_closed_loop`` for every row of ``X`` (changed in place), in parallel threads.
-
-    Per-vehicle arrays have a leading batch axis; ``rec_*`` may have a zero-length sample
-    axis to keep only ``summary`` and the final states.
-    """
-    for b in numba.prange(X.shape[0]):
-        _run_vehicle(b, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every, rec_every,
-                     limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
-
-
-@jit_alloc
-def run_batch_serial(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
-                     ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
-                     ctrl_every: int, rec_every: int, limits: np.ndarray,
-                     rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                     rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-                     steps: np.ndarray, n_rec: np.ndarray) -> None:
-    """``run_batch`` on the calling thread. For a single vehicle, handing the work to a
-    worker thread costs more than it saves: through the parallel kernel a 2,000-step run
-    took anywhere from 1.3 to 5.6 ms here (waking the thread), on this thread 1.3 ms."""
-    for b in range(X.shape[0]):
-        _run_vehicle(b, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every, rec_every,
-                     limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+    status = np.zeros(1, dtype=np.int64)
+    steps = np.zeros(1, dtype=np.int64)
+    n_rec = np.zeros(1, dtype=np.int64)
+    X = x.reshape(1, -1)
+    run_batch(X, P.reshape(1, -1), ctrl_kind, C.reshape(1, -1), ref_kind, Rp.reshape(1, -1),
+              dt, n_steps, ctrl_every, rec_every, limits, rec_x[None], rec_u[None],
+              rec_r[None], rec_aux[None], summary.reshape(1, -1), status, steps, n_rec)
+    if not np.shares_memory(X, x):
+        x[:] = X[0]
+    return int(status[0]), int(steps[0]), int(n_rec[0])

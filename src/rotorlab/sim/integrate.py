@@ -1,6 +1,12 @@
 """Fixed-step classical Runge-Kutta (RK4) for the plant, with the command held (zero-order
 hold) over the step. The quaternion is renormalised after each step (a projection onto the
-unit sphere that leaves the order of the method unchanged)."""
+unit sphere that leaves the order of the method unchanged).
+
+The integrator advances a whole group of vehicles (``layout.LANES``) at once, stage by
+stage: each stage is a loop over the lanes, which LLVM compiles to SIMD instructions
+(several vehicles per instruction). ``rk4_step`` and ``integrate_open_loop`` are the
+one-vehicle entry points: a group of one lane, through the same code.
+"""
 
 from __future__ import annotations
 
@@ -9,63 +15,149 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_inline
-from ..models.dynamics import actuator_wrench, actuators_frozen, rigid_body_derivative
+from .._jit import jit_alloc, jit_inline, uidx
+from ..models.dynamics import (NACTION, actuator_wrench, actuators_frozen, load_rows,
+                               rigid_body_derivative, store_rows, tilt_sincos,
+                               tilt_sincos_fixup)
+
+W = L.LANES
 
 
-@jit
-def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, work: np.ndarray) -> None:
-    """Advance ``x`` in place by ``dt`` seconds. ``work`` is scratch of shape ``(5, NX)``.
+@jit_inline
+def _action(G: np.ndarray, nl: int, x: int, u: int, p: int, d: int, trig: int,
+            w: int) -> None:
+    # the rotors' action of the state in rows x into rows w, actuator rates into rows d
+    for l in range(nl):
+        tilt_sincos(G, l, x, trig)
+    for l in range(nl):
+        tilt_sincos_fixup(G, l, x, trig)
+    for l in range(nl):
+        actuator_wrench(G, l, x, u, p, d, trig, w)
 
-    The plant's derivative is ``models.dynamics.derivative``. With ideal actuators (no
-    actuator dynamics) the rotors' action on the body and the (zero) actuator rates are
-    constant over the step: they are computed once, at its start, and reused in every stage,
-    and the actuator slots (zero derivative) are left as they are.
+
+@jit_inline
+def _stage_state(G: np.ndarray, nl: int, x: int, k: int, h: float, tmp: int,
+                 n: int) -> None:
+    # tmp = x + h k on slots 0:n
+    for i in range(n):
+        for l in range(nl):
+            G[uidx((tmp + i) * W + l)] = G[uidx((x + i) * W + l)] + h * G[uidx((k + i) * W + l)]
+
+
+@jit_inline
+def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int, k2: int,
+              k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
+              small_angle_possible: bool) -> None:
+    """Advance lanes ``0:nl`` of group array ``G`` by ``dt`` seconds: state rows ``x`` (in
+    place), command ``u``, parameters ``p``; ``k1..k4``, ``tmp`` (``NX`` rows each),
+    ``trig`` (8) and ``w`` (``NACTION``) are scratch.
+
+    ``frozen`` and ``small_angle_possible`` are compile-time constants (``rk4_group``
+    chooses). ``frozen``: no vehicle of the group has actuator dynamics, so the rotors'
+    action on the body and the (zero) actuator rates are constant over the step: they are
+    computed once, at its start, and reused in every stage, and the actuator slots are left
+    as they are. The plant's derivative is ``models.dynamics.derivative``.
     """
-    rk4_advance(x, u, P, dt, work[0], work[1], work[2], work[3], work[4])
+    n = L.RIGID_END if frozen else L.NX
+    _action(G, nl, x, u, p, k1, trig, w)
+    for l in range(nl):
+        rigid_body_derivative(G, l, x, p, w, k1, small_angle_possible)
+    _stage_state(G, nl, x, k1, 0.5 * dt, tmp, n)
+    if not frozen:
+        _action(G, nl, tmp, u, p, k2, trig, w)
+    for l in range(nl):
+        rigid_body_derivative(G, l, tmp, p, w, k2, small_angle_possible)
+    _stage_state(G, nl, x, k2, 0.5 * dt, tmp, n)
+    if not frozen:
+        _action(G, nl, tmp, u, p, k3, trig, w)
+    for l in range(nl):
+        rigid_body_derivative(G, l, tmp, p, w, k3, small_angle_possible)
+    _stage_state(G, nl, x, k3, dt, tmp, n)
+    if not frozen:
+        _action(G, nl, tmp, u, p, k4, trig, w)
+    for l in range(nl):
+        rigid_body_derivative(G, l, tmp, p, w, k4, small_angle_possible)
+    for i in range(n):
+        for l in range(nl):
+            G[uidx((x + i) * W + l)] += dt / 6.0 * (G[uidx((k1 + i) * W + l)] + 2.0 * G[uidx((k2 + i) * W + l)]
+                                              + 2.0 * G[uidx((k3 + i) * W + l)]
+                                              + G[uidx((k4 + i) * W + l)])
+    for l in range(nl):
+        qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
+        qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
+        nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        nrm = nrm if nrm > 0.0 else 1.0
+        G[uidx((x + L.QW) * W + l)] = qw / nrm
+        G[uidx((x + L.QX) * W + l)] = qx / nrm
+        G[uidx((x + L.QY) * W + l)] = qy / nrm
+        G[uidx((x + L.QZ) * W + l)] = qz / nrm
 
 
 @jit_inline
-def rk4_advance(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float, k1: np.ndarray,
-                k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, tmp: np.ndarray) -> None:
-    """``rk4_step`` for the kernels, with five scratch arrays of length ``NX`` (the hot
-    loop allocates them once and makes no views)."""
-    w = actuator_wrench(x, u, P, k1)
-    if actuators_frozen(P):
-        _stages(x, P, w, dt, k1, k2, k3, k4, tmp, L.RIGID_END, False, u)
+def group_flags(G: np.ndarray, nl: int, p: int) -> tuple[bool, bool]:
+    """``(frozen, small_angle_possible)`` of ``rk4_lanes`` for lanes ``0:nl``."""
+    frozen = True
+    small = False
+    for l in range(nl):
+        frozen = frozen and actuators_frozen(G, l, p)
+        small = small or G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0
+    return frozen, small
+
+
+@jit_inline
+def rk4_group(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int, k2: int,
+              k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
+              small: bool) -> None:
+    """``rk4_lanes`` with its compile-time options chosen from the runtime ``frozen`` and
+    ``small`` (``group_flags``)."""
+    if frozen:
+        if small:
+            rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, True, True)
+        else:
+            rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, True, False)
+    elif small:
+        rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, False, True)
     else:
-        _stages(x, P, w, dt, k1, k2, k3, k4, tmp, L.NX, True, u)
-    nrm = math.sqrt(x[L.QW] ** 2 + x[L.QX] ** 2 + x[L.QY] ** 2 + x[L.QZ] ** 2)
-    if nrm > 0.0:
-        for i in range(L.QW, L.QZ + 1):
-            x[i] /= nrm
+        rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, False, False)
 
 
-@jit_inline
-def _stages(x: np.ndarray, P: np.ndarray, w: tuple[float, ...], dt: float, k1: np.ndarray,
-            k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, tmp: np.ndarray, n: int,
-            actuated: bool, u: np.ndarray) -> None:
-    # slots 0:n are integrated; inlined at both call sites in rk4_advance, so n is a constant
-    # there (loops of known length compile far better: no vector loads of just-stored
-    # scalars)
-    rigid_body_derivative(x, P, w, k1)
-    for i in range(n):
-        tmp[i] = x[i] + 0.5 * dt * k1[i]
-    if actuated:
-        w = actuator_wrench(tmp, u, P, k2)
-    rigid_body_derivative(tmp, P, w, k2)
-    for i in range(n):
-        tmp[i] = x[i] + 0.5 * dt * k2[i]
-    if actuated:
-        w = actuator_wrench(tmp, u, P, k3)
-    rigid_body_derivative(tmp, P, w, k3)
-    for i in range(n):
-        tmp[i] = x[i] + dt * k3[i]
-    if actuated:
-        w = actuator_wrench(tmp, u, P, k4)
-    rigid_body_derivative(tmp, P, w, k4)
-    for i in range(n):
-        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+# a lone vehicle in a group of one lane
+_X, _U, _P = 0, L.NX, L.NX + L.NU
+_K1 = _P + L.NP
+_K2, _K3, _K4, _T = _K1 + L.NX, _K1 + 2 * L.NX, _K1 + 3 * L.NX, _K1 + 4 * L.NX
+_TRIG = _T + L.NX
+_WR = _TRIG + 8
+_ROWS = _WR + NACTION
+
+
+@jit_alloc
+def _pack(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
+    G = np.zeros(_ROWS * W)
+    load_rows(G, 0, _X, x)
+    load_rows(G, 0, _U, u)
+    load_rows(G, 0, _P, P)
+    return G
+
+
+@jit_alloc
+def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float) -> None:
+    """Advance one vehicle's state ``x`` in place by ``dt`` seconds under command ``u``
+    (see ``rk4_lanes``)."""
+    G = _pack(x, u, P)
+    frozen, small = group_flags(G, 1, _P)
+    rk4_group(G, 1, dt, _X, _U, _P, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
+    store_rows(G, 0, _X, x)
+
+
+@jit_alloc
+def _integrate(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
+               out: np.ndarray) -> None:
+    G = _pack(x, u, P)
+    frozen, small = group_flags(G, 1, _P)
+    out[0] = x
+    for k in range(1, out.shape[0]):
+        rk4_group(G, 1, dt, _X, _U, _P, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
+        store_rows(G, 0, _X, out[k])
 
 
 def integrate_open_loop(x0: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
@@ -73,10 +165,5 @@ def integrate_open_loop(x0: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
     """States ``(n_steps + 1, NX)`` under a constant command (for tests and analysis)."""
     x = np.array(x0, dtype=np.float64)
     out = np.empty((n_steps + 1, x.shape[0]))
-    out[0] = x
-    work = np.empty((5, x.shape[0]))
-    u = np.asarray(u, dtype=np.float64)
-    for k in range(n_steps):
-        rk4_step(x, u, P, dt, work)
-        out[k + 1] = x
+    _integrate(x, np.asarray(u, dtype=np.float64), np.asarray(P, dtype=np.float64), dt, out)
     return out

@@ -15,8 +15,8 @@ from ..frames import quat_to_euler
 from ..references import REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS,
-                          LIM_SUMMARY_EVERY, NLIM,
-                          NSUM, NWORK, run_segment)
+                          LIM_SUMMARY_EVERY, NLIM, NSUM, check_batch_arrays, new_group,
+                          run_group)
 
 
 class Status(enum.Enum):
@@ -137,46 +137,52 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
     keeps everything it computed up to and including the failing state.
     """
     sc = scenario
-    P = sc.params
     kind = CONTROLLER_KINDS[sc.controller_kind]
-    C = sc.controller.pack(P)
     ref_kind = REFERENCE_KINDS[sc.reference_kind]
     n_steps = sc.n_steps
     cap = n_steps // sc.sample_every + 2
-    rec_x = np.zeros((cap, L.NX))
-    rec_u = np.zeros((cap, L.NU))
-    rec_r = np.zeros((cap, L.NR))
-    rec_aux = np.zeros((cap, L.NAUX))
+    # a batch of one vehicle, flown as a group of one lane
+    X = sc.x0.copy()[None]
+    P = sc.params[None]
+    C = sc.controller.pack(sc.params)[None]
+    Rp = np.ascontiguousarray(sc.reference, dtype=np.float64)[None]
+    rec_x = np.zeros((1, cap, L.NX))
+    rec_u = np.zeros((1, cap, L.NU))
+    rec_r = np.zeros((1, cap, L.NR))
+    rec_aux = np.zeros((1, cap, L.NAUX))
     limits = limits_vector(sc)
-    summary = np.zeros(NSUM)
-    u = np.zeros(L.NU)
-    aux = np.zeros(L.NAUX)
-    r = np.zeros(L.NR)
-    work = np.zeros((NWORK, L.NX))
-    x = sc.x0.copy()
+    summary = np.zeros((1, NSUM))
+    status = np.zeros(1, dtype=np.int64)
+    steps = np.zeros(1, dtype=np.int64)
+    n_rec = np.zeros(1, dtype=np.int64)
+    check_batch_arrays(X, P, C, Rp, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
+                       steps, n_rec)
+    G = new_group(X, P, C, Rp, 0, 1)
     if progress is None:
         progress = sys.stdout.isatty()
     chunk = n_steps
     if progress:
         chunk = max(sc.control_every, (n_steps // 50) // sc.control_every * sc.control_every)
     show = _progress_bar(n_steps) if progress else None
-    k, n_rec, code = 0, 0, 0
+    k = 0
     while True:
         end = min(k + chunk, n_steps)
-        code, k, n_rec = run_segment(x, P, kind, C, ref_kind, sc.reference, sc.dt, k, end,
-                                     end == n_steps, sc.control_every, sc.sample_every, limits, rec_x, rec_u,
-                                     rec_r, rec_aux, n_rec, summary, u, aux, r, work)
+        k = run_group(G, 1, 0, kind, ref_kind, sc.dt, k, end, end == n_steps,
+                      sc.control_every, sc.sample_every, limits, X, rec_x, rec_u, rec_r,
+                      rec_aux, summary, status, steps, n_rec)
         if show is not None:
             show(k)
-        if code != 0 or k >= n_steps:
+        if status[0] != 0 or k >= n_steps:
             break
-    status = _STATUS_CODES[code]
-    t = np.empty(n_rec)
+    code, n = int(status[0]), int(n_rec[0])
+    status_ = _STATUS_CODES[code]
+    t = np.empty(n)
     # sample times: every sample_every steps, and the failing step last
-    t[:] = np.arange(n_rec) * sc.sample_every * sc.dt
-    if code != 0 and n_rec:
+    t[:] = np.arange(n) * sc.sample_every * sc.dt
+    if code != 0 and n:
         t[-1] = k * sc.dt
-    message = status.value if status is Status.OK else f"at t = {k * sc.dt:.4f} s: {status.value}"
-    return SimResult(t=t, x=rec_x[:n_rec], u=rec_u[:n_rec], r=rec_r[:n_rec],
-                     aux=rec_aux[:n_rec], status=status, message=message, scenario=sc,
-                     steps=k, summary=summary)
+    message = (status_.value if status_ is Status.OK
+               else f"at t = {k * sc.dt:.4f} s: {status_.value}")
+    return SimResult(t=t, x=rec_x[0, :n], u=rec_u[0, :n], r=rec_r[0, :n],
+                     aux=rec_aux[0, :n], status=status_, message=message, scenario=sc,
+                     steps=k, summary=summary[0])

@@ -15,8 +15,18 @@ import os
 from pathlib import Path
 
 import llvmlite.binding
-import numba
-import numpy as np
+
+# Intel's SVML would give the lanes of a vectorised loop different sines than the scalar
+# remainder lanes (glibc), and so a vehicle in a batch other results than alone; numba uses
+# it only where it is installed (conda's icc_rt), and reads this switch at import
+os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+if numba.config.USING_SVML:         # numba was imported before rotorlab: switch SVML off
+    numba.config.USING_SVML = False
+    llvmlite.binding.set_option("rotorlab", "-vector-library=none")
 
 
 def _source_hash() -> str:

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, uidx
+from ..models.dynamics import load_rows
 
 NC = 96
 """Length of every controller parameter vector."""
@@ -41,21 +42,15 @@ OL_YAW = OL_AUX + L.NAUX
 OL_ROWS = OL_YAW + 2
 
 
-@jit_inline
-def _load(G: np.ndarray, row: int, v: np.ndarray) -> None:
-    for k in range(v.shape[0]):
-        G[uidx((row + k) * W)] = v[k]
-
-
 @jit_alloc
 def one_lane(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray) -> np.ndarray:
     """A group array of one lane holding state ``x``, reference ``r``, parameters ``P`` and
     controller vector ``C`` at the rows ``OL_*``."""
     G = np.zeros(OL_ROWS * W)
-    _load(G, OL_X, x)
-    _load(G, OL_R, r)
-    _load(G, OL_P, P)
-    _load(G, OL_C, C)
+    load_rows(G, 0, OL_X, x)
+    load_rows(G, 0, OL_R, r)
+    load_rows(G, 0, OL_P, P)
+    load_rows(G, 0, OL_C, C)
     return G
 
 

@@ -303,11 +303,19 @@ def store_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
 
 
 @jit_alloc
-def _one_vehicle(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
-    G = np.zeros(_ROWS * W)
+def one_vehicle_group(x: np.ndarray, u: np.ndarray, P: np.ndarray, rows: int) -> np.ndarray:
+    """A zeroed group array of ``rows`` rows holding one vehicle's state ``x``, command
+    ``u`` and parameters ``P`` in lane 0 at rows ``0``, ``NX`` and ``NX + NU``."""
+    G = np.zeros(rows * W)
     load_rows(G, 0, _X, x)
     load_rows(G, 0, _U, u)
     load_rows(G, 0, _P, P)
+    return G
+
+
+@jit_alloc
+def _one_vehicle(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
+    G = one_vehicle_group(x, u, P, _ROWS)
     tilt_sincos(G, 0, _X, _TRIG)
     tilt_sincos_fixup(G, 0, _X, _TRIG)
     actuator_wrench(G, 0, _X, _U, _P, _D, _TRIG, _WR)

@@ -459,7 +459,8 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                     rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
                     rec_aux: np.ndarray, summary: np.ndarray) -> tuple[int, int, int]:
     """Simulate one vehicle from state ``x`` (changed in place to the final state): a batch
-    of one (``run_batch``) on 1-D arrays.
+    of one (``run_batch``) on 1-D arrays (of any layout; ``rec_u``, ``rec_r``, ``rec_aux`` at
+    least as long as ``rec_x``).
 
     Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*``
     (``rec_every = 0``: record nothing); at a failure the failing state is recorded too.
@@ -468,10 +469,20 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     status = np.zeros(1, dtype=np.int64)
     steps = np.zeros(1, dtype=np.int64)
     n_rec = np.zeros(1, dtype=np.int64)
-    X = x.reshape(1, -1)
-    run_batch(X, P.reshape(1, -1), ctrl_kind, C.reshape(1, -1), ref_kind, Rp.reshape(1, -1),
-              dt, n_steps, ctrl_every, rec_every, limits, rec_x[None], rec_u[None],
-              rec_r[None], rec_aux[None], summary.reshape(1, -1), status, steps, n_rec)
-    if not np.shares_memory(X, x):
-        x[:] = X[0]
+    X = np.array(x, dtype=np.float64)[None]
+    S = np.zeros((1, NSUM))
+    cap = rec_x.shape[0]
+    rec = [np.ascontiguousarray(a[:cap], dtype=np.float64)[None]
+           for a in (rec_x, rec_u, rec_r, rec_aux)]
+
+    def rows(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=np.float64)[None]
+
+    run_batch(X, rows(P), ctrl_kind, rows(C), ref_kind, rows(Rp), dt, n_steps, ctrl_every,
+              rec_every, rows(limits)[0], *rec, S, status, steps, n_rec)
+    x[:] = X[0]
+    summary[:] = S[0]
+    for a, r in zip((rec_x, rec_u, rec_r, rec_aux), rec):
+        if not np.shares_memory(a, r):
+            a[:cap] = r[0]
     return int(status[0]), int(steps[0]), int(n_rec[0])

@@ -16,9 +16,9 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline, uidx
-from ..models.dynamics import (NACTION, actuator_wrench, actuators_frozen, load_rows,
-                               rigid_body_derivative, store_rows, tilt_sincos,
-                               tilt_sincos_fixup)
+from ..models.dynamics import (NACTION, actuator_wrench, actuators_frozen,
+                               one_vehicle_group, rigid_body_derivative, store_rows,
+                               tilt_sincos, tilt_sincos_fixup)
 
 W = L.LANES
 
@@ -121,7 +121,7 @@ def rk4_group(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int
         rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, False, False)
 
 
-# a lone vehicle in a group of one lane
+# a lone vehicle in a group of one lane (rows of one_vehicle_group, then the scratch)
 _X, _U, _P = 0, L.NX, L.NX + L.NU
 _K1 = _P + L.NP
 _K2, _K3, _K4, _T = _K1 + L.NX, _K1 + 2 * L.NX, _K1 + 3 * L.NX, _K1 + 4 * L.NX
@@ -131,19 +131,10 @@ _ROWS = _WR + NACTION
 
 
 @jit_alloc
-def _pack(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
-    G = np.zeros(_ROWS * W)
-    load_rows(G, 0, _X, x)
-    load_rows(G, 0, _U, u)
-    load_rows(G, 0, _P, P)
-    return G
-
-
-@jit_alloc
 def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float) -> None:
     """Advance one vehicle's state ``x`` in place by ``dt`` seconds under command ``u``
     (see ``rk4_lanes``)."""
-    G = _pack(x, u, P)
+    G = one_vehicle_group(x, u, P, _ROWS)
     frozen, small = group_flags(G, 1, _P)
     rk4_group(G, 1, dt, _X, _U, _P, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
     store_rows(G, 0, _X, x)
@@ -152,7 +143,7 @@ def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float) -> None:
 @jit_alloc
 def _integrate(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
                out: np.ndarray) -> None:
-    G = _pack(x, u, P)
+    G = one_vehicle_group(x, u, P, _ROWS)
     frozen, small = group_flags(G, 1, _P)
     out[0] = x
     for k in range(1, out.shape[0]):

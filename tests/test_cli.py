@@ -583,3 +583,7 @@ def test_bench_memory_is_the_child_process_own_peak():
     assert ballast[-1] == 1.0
     assert mem["memory_batch_ok"] == 10000
     assert 0 < mem["memory_before_batch_mb"] <= mem["peak_memory_mb"] < 500
+    # the private memory excludes the ballast too, and with the mapped files stays within
+    # the peak
+    assert 0 < mem["memory_private_mb"] < mem["peak_memory_mb"]
+    assert mem["memory_private_mb"] + mem["memory_mapped_files_mb"] <= mem["peak_memory_mb"] + 1

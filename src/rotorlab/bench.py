@@ -125,6 +125,16 @@ def peak_mb():
     except OSError:
         pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+def status_mb(key):
+    # a line of /proc/self/status in MB (-1 where there is none)
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(key + ":"):
+                    return float(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return -1.0
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import simulate_batch, random_targets
 from rotorlab.layout import LANES
@@ -134,17 +144,22 @@ simulate_batch(load_scenario(sys.argv[1], duration=0.01), 2 * LANES)
 before = peak_mb()
 b = simulate_batch(sc, 10000, references=random_targets(sc, 10000, np.random.default_rng(0)))
 after = peak_mb()
-print(before, after, int(b.ok.sum()))
+print(before, after, int(b.ok.sum()), status_mb("RssAnon"), status_mb("RssFile"))
 """
 
 
 def _peak_memory(name: str, duration: float) -> dict[str, Any]:
-    """Peak resident memory (MB) of a fresh process running a 10,000-vehicle summary batch."""
+    """Peak resident memory (MB) of a fresh process running a 10,000-vehicle summary batch,
+    and after the batch its private (anonymous) memory and its resident pages of mapped
+    files. The peak counts those file pages too, mostly of the LLVM library (179 MB), and how
+    many of them are resident depends on the page cache: the same code read 52 MB more in a
+    venv installed minutes before than in an older one."""
     r = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, name, str(duration)],
                        capture_output=True, text=True, check=True)
-    before, after, ok = r.stdout.split()
+    before, after, ok, anon, files = r.stdout.split()
     return {"peak_memory_mb": float(after), "memory_before_batch_mb": float(before),
-            "memory_batch_duration_s": duration, "memory_batch_ok": int(ok)}
+            "memory_batch_duration_s": duration, "memory_batch_ok": int(ok),
+            "memory_private_mb": float(anon), "memory_mapped_files_mb": float(files)}
 
 
 def bench(quick: bool = False) -> dict[str, Any]:
@@ -169,7 +184,9 @@ def _print(res: dict[str, Any]) -> None:
                   f"{r['batch_vehicle_steps_per_s'][b]:>14.4g}"
                   f"{r['numpy_batch_vehicle_steps_per_s'][b]:>14.4g}{r['ratio_batch'][b]:>9.1f}")
         print(f"  peak memory, 10,000 vehicles, summary only: {r['peak_memory_mb']:.0f} MB "
-              f"({r['memory_before_batch_mb']:.0f} MB before the batch)")
+              f"({r['memory_before_batch_mb']:.0f} MB before the batch; after it "
+              f"{r['memory_private_mb']:.0f} MB private, "
+              f"{r['memory_mapped_files_mb']:.0f} MB of mapped files)")
 
 
 def run_bench(quick: bool = False, as_json: bool = False) -> int:

@@ -225,3 +225,29 @@ def test_plant_takes_the_c_librarys_trig_for_tilts_beyond_sincos_max():
     m = P[L.P_MASS]
     np.testing.assert_allclose(d[L.VX:L.VZ + 1], force / m + [0.0, 0.0, P[L.P_G]],
                                rtol=1e-13, atol=1e-13)
+
+
+def test_a_group_mixing_actuator_models_and_kinematics_gives_each_vehicle_its_own_run():
+    # one group holds ideal, first-order-rotor and eq. 9 (small-angle) vehicles: the group
+    # takes the general RK4 path and the eq. 9 branch, which a lone ideal, full-kinematics
+    # vehicle does not; each vehicle must still fly exactly as alone
+    sc = load_scenario("tilt-stabilize", duration=0.3)
+    P = np.tile(sc.params, (6, 1))
+    P[1, L.P_ROTOR_MODEL] = L.ROTOR_FIRST_ORDER
+    P[1, L.P_ROTOR_TAU] = 0.02
+    P[2, L.P_SMALL_ANGLE] = 1.0
+    P[4, L.P_ROTOR_MODEL] = L.ROTOR_FIRST_ORDER
+    P[4, L.P_ROTOR_TAU] = 0.05
+    P[4, L.P_SMALL_ANGLE] = 1.0
+    R = random_targets(sc, 6, np.random.default_rng(5), position_spread=0.5)
+    batch = simulate_batch(sc, params=P, references=R, record="full")
+    assert batch.ok.all()
+    for b in range(6):
+        one = simulate_batch(sc, 1, params=P[b:b + 1], references=R[b:b + 1], record="full")
+        np.testing.assert_array_equal(batch.x[b], one.x[0])
+        np.testing.assert_array_equal(batch.summary[b], one.summary[0])
+    # the variants really differ from the ideal vehicle under the same reference
+    R_same = np.tile(R[0], (6, 1))
+    same = simulate_batch(sc, params=P, references=R_same)
+    for b in (1, 2, 4):
+        assert np.abs(same.final_state[b] - same.final_state[0]).max() > 1e-9

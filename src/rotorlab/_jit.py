@@ -22,7 +22,6 @@ import llvmlite.binding
 os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
 
 import numba  # noqa: E402
-import numpy as np  # noqa: E402
 
 if numba.config.USING_SVML:         # numba was imported before rotorlab: switch SVML off
     numba.config.USING_SVML = False
@@ -79,9 +78,3 @@ jit_alloc = numba.njit(cache=True, nogil=True, error_model="numpy")
 """``jit`` with the numba runtime, for kernels that allocate arrays; keep them out of the
 per-step path."""
 
-uidx = np.uint64
-"""Cast of an index into a group array (``layout.LANES``): ``G[uidx((row + k) * W + l)]``.
-With a signed index numba emits its negative-index wraparound (``i < 0 ? i + n : i``), which
-LLVM does not fold inside the control laws; with it, a loop over the lanes does not
-vectorise (LLVM: "unsafe indirect dependence", or the callee is not inlined). Unsigned, the
-same loops vectorise."""

@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout as L
-from ._jit import jit_alloc, jit_inline, uidx
+from ._jit import jit_alloc, jit_inline
+from .group import at, load_rows
 
 W = L.LANES
 
@@ -73,9 +74,9 @@ def rotor_wrench(G: np.ndarray, l: int, p: int, i: int, n_l: float,
     ``n_l = n^2 sin(alpha)``, ``n_v = n^2 cos(alpha)`` in rad^2/s^2. This is the single
     place where thrust and drag torque turn into a body wrench.
     """
-    ca, sa = G[uidx((p + L.P_ARM_COS0 + i) * W + l)], G[uidx((p + L.P_ARM_SIN0 + i) * W + l)]
-    kf, km, arm = G[uidx((p + L.P_KF) * W + l)], G[uidx((p + L.P_KM) * W + l)], G[uidx((p + L.P_ARM) * W + l)]
-    s = G[uidx((p + L.P_SPIN0 + i) * W + l)]
+    ca, sa = G[at(p + L.P_ARM_COS0 + i, l)], G[at(p + L.P_ARM_SIN0 + i, l)]
+    kf, km, arm = G[at(p + L.P_KF, l)], G[at(p + L.P_KM, l)], G[at(p + L.P_ARM, l)]
+    s = G[at(p + L.P_SPIN0 + i, l)]
     # rotor-frame vectors [0, n_l, -n_v] (thrust / k_f) and [0, -n_l, n_v] (drag / k_m),
     # rotated by Rz(a): Rz(a) [0, y, z] = [-sa y, ca y, z]
     fx, fy, fz = -sa * kf * n_l, ca * kf * n_l, -kf * n_v
@@ -88,8 +89,7 @@ def rotor_wrench(G: np.ndarray, l: int, p: int, i: int, n_l: float,
 @jit_alloc
 def _wrench_matrix(P: np.ndarray) -> np.ndarray:
     G = np.empty(P.shape[0] * W)
-    for k in range(P.shape[0]):
-        G[uidx(k * W)] = P[k]
+    load_rows(G, 0, 0, P)
     A = np.zeros((6, 8))
     for i in range(4):
         col_l = rotor_wrench(G, 0, 0, i, 1.0, 0.0)

@@ -107,4 +107,5 @@ rows of one flat ``float64`` array ``G`` of ``rows * LANES`` entries: element ``
 vector whose rows start at row ``v`` is ``G[(v + k) * LANES + l]`` for the vehicle in lane
 ``l``. A loop over the lanes then reads consecutive memory in every row, which LLVM turns
 into SIMD instructions (several vehicles per instruction); a lone vehicle is a group of one
-lane, through the same code. The row bases are compile-time constants at every call site."""
+lane, through the same code. The row bases are compile-time constants at every call site;
+``rotorlab.group`` holds the indexing."""

@@ -24,9 +24,9 @@ import math
 import numpy as np
 
 from . import layout as L
-from ._jit import jit_inline, uidx
+from ._jit import jit_inline
+from .group import at
 
-W = L.LANES
 
 REF_SETPOINT, REF_HELIX, REF_CIRCLE, REF_ATTITUDE_SQUARE = 0, 1, 2, 3
 REFERENCE_KINDS = {"setpoint": REF_SETPOINT, "helix": REF_HELIX, "circle": REF_CIRCLE,
@@ -41,38 +41,38 @@ def reference(t: float, kind: int, G: np.ndarray, l: int, rp: int, out: int) -> 
     (``layout.LANES``): parameters (``NRP``) in the rows from ``rp``, the reference
     (``NR``) written to the rows from ``out``."""
     for k in range(L.NR):
-        G[uidx((out + k) * W + l)] = 0.0
+        G[at(out + k, l)] = 0.0
     for k in range(3):
-        G[uidx((out + L.R_POS0 + k) * W + l)] = G[uidx((rp + k) * W + l)]
-        G[uidx((out + L.R_ATT0 + k) * W + l)] = G[uidx((rp + 3 + k) * W + l)]
-    tau = t - G[uidx((rp + 6) * W + l)]
+        G[at(out + L.R_POS0 + k, l)] = G[at(rp + k, l)]
+        G[at(out + L.R_ATT0 + k, l)] = G[at(rp + 3 + k, l)]
+    tau = t - G[at(rp + 6, l)]
     if tau < 0.0:
         return
     if kind == REF_HELIX:
-        r, w, c = G[uidx((rp + 7) * W + l)], G[uidx((rp + 8) * W + l)], G[uidx((rp + 9) * W + l)]
+        r, w, c = G[at(rp + 7, l)], G[at(rp + 8, l)], G[at(rp + 9, l)]
         s, co = math.sin(w * tau), math.cos(w * tau)
-        G[uidx((out + L.R_POS0) * W + l)] += r * s
-        G[uidx((out + L.R_POS0 + 1) * W + l)] += r * (1.0 - co)
-        G[uidx((out + L.R_POS0 + 2) * W + l)] -= c * tau
-        G[uidx((out + L.R_VEL0) * W + l)] = r * w * co
-        G[uidx((out + L.R_VEL0 + 1) * W + l)] = r * w * s
-        G[uidx((out + L.R_VEL0 + 2) * W + l)] = -c
-        G[uidx((out + L.R_ACC0) * W + l)] = -r * w * w * s
-        G[uidx((out + L.R_ACC0 + 1) * W + l)] = r * w * w * co
+        G[at(out + L.R_POS0, l)] += r * s
+        G[at(out + L.R_POS0 + 1, l)] += r * (1.0 - co)
+        G[at(out + L.R_POS0 + 2, l)] -= c * tau
+        G[at(out + L.R_VEL0, l)] = r * w * co
+        G[at(out + L.R_VEL0 + 1, l)] = r * w * s
+        G[at(out + L.R_VEL0 + 2, l)] = -c
+        G[at(out + L.R_ACC0, l)] = -r * w * w * s
+        G[at(out + L.R_ACC0 + 1, l)] = r * w * w * co
     elif kind == REF_CIRCLE:
-        r, w = G[uidx((rp + 7) * W + l)], 2.0 * math.pi / G[uidx((rp + 8) * W + l)]
+        r, w = G[at(rp + 7, l)], 2.0 * math.pi / G[at(rp + 8, l)]
         s, co = math.sin(w * tau), math.cos(w * tau)
-        G[uidx((out + L.R_POS0) * W + l)] += r * s
-        G[uidx((out + L.R_POS0 + 1) * W + l)] += r * co - r
-        G[uidx((out + L.R_VEL0) * W + l)] = r * w * co
-        G[uidx((out + L.R_VEL0 + 1) * W + l)] = -r * w * s
-        G[uidx((out + L.R_ACC0) * W + l)] = -r * w * w * s
-        G[uidx((out + L.R_ACC0 + 1) * W + l)] = -r * w * w * co
+        G[at(out + L.R_POS0, l)] += r * s
+        G[at(out + L.R_POS0 + 1, l)] += r * co - r
+        G[at(out + L.R_VEL0, l)] = r * w * co
+        G[at(out + L.R_VEL0 + 1, l)] = -r * w * s
+        G[at(out + L.R_ACC0, l)] = -r * w * w * s
+        G[at(out + L.R_ACC0 + 1, l)] = -r * w * w * co
     elif kind == REF_ATTITUDE_SQUARE:
-        amp, period = G[uidx((rp + 7) * W + l)], G[uidx((rp + 8) * W + l)]
+        amp, period = G[at(rp + 7, l)], G[at(rp + 8, l)]
         n_axes = 0
         for k in range(3):
-            if G[uidx((rp + 9 + k) * W + l)] != 0.0:
+            if G[at(rp + 9 + k, l)] != 0.0:
                 n_axes += 1
         if n_axes == 0:
             return
@@ -84,7 +84,7 @@ def reference(t: float, kind: int, G: np.ndarray, l: int, rp: int, out: int) -> 
         value = amp if phase < 0.5 * period else -amp
         j = 0
         for k in range(3):
-            if G[uidx((rp + 9 + k) * W + l)] != 0.0:
+            if G[at(rp + 9 + k, l)] != 0.0:
                 if j == active:
-                    G[uidx((out + L.R_ATT0 + k) * W + l)] += value
+                    G[at(out + L.R_ATT0 + k, l)] += value
                 j += 1

@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, jit_inline
+from ..group import at, load_rows, store_rows
 from ..elementary import atan2
 from ..geometry import conventional_mixer, wrench_matrix
 
@@ -55,8 +56,7 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
     """
     G = _one_lane(np.ascontiguousarray(A_pinv).ravel())
     flags = tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], G, 0, 0, nmax, amax, 48)
-    for k in range(L.NU):
-        u[k] = G[uidx((48 + k) * W)]
+    store_rows(G, 0, 48, u)
     return flags
 
 
@@ -64,8 +64,7 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
 def _one_lane(M: np.ndarray) -> np.ndarray:
     # a group of one lane (layout.LANES) holding matrix M, then a command vector
     G = np.zeros((M.shape[0] + L.NU) * W)
-    for k in range(M.shape[0]):
-        G[uidx(k * W)] = M[k]
+    load_rows(G, 0, 0, M)
     return G
 
 
@@ -74,10 +73,10 @@ def _tilt_rotor(fx: float, fy: float, fz: float, mx: float, my: float, mz: float
                 G: np.ndarray, l: int, a: int, nmax: float, amax: float, u: int,
                 i: int) -> int:
     j = a + 12 * i
-    nl = (G[uidx(j * W + l)] * fx + G[uidx((j + 1) * W + l)] * fy + G[uidx((j + 2) * W + l)] * fz
-          + G[uidx((j + 3) * W + l)] * mx + G[uidx((j + 4) * W + l)] * my + G[uidx((j + 5) * W + l)] * mz)
-    nv = (G[uidx((j + 6) * W + l)] * fx + G[uidx((j + 7) * W + l)] * fy + G[uidx((j + 8) * W + l)] * fz
-          + G[uidx((j + 9) * W + l)] * mx + G[uidx((j + 10) * W + l)] * my + G[uidx((j + 11) * W + l)] * mz)
+    nl = (G[at(j, l)] * fx + G[at(j + 1, l)] * fy + G[at(j + 2, l)] * fz
+          + G[at(j + 3, l)] * mx + G[at(j + 4, l)] * my + G[at(j + 5, l)] * mz)
+    nv = (G[at(j + 6, l)] * fx + G[at(j + 7, l)] * fy + G[at(j + 8, l)] * fz
+          + G[at(j + 9, l)] * mx + G[at(j + 10, l)] * my + G[at(j + 11, l)] * mz)
     n = math.sqrt(math.sqrt(nl * nl + nv * nv))
     ang = atan2(nl, nv)
     flags = 0
@@ -90,8 +89,8 @@ def _tilt_rotor(fx: float, fy: float, fz: float, mx: float, my: float, mz: float
     elif ang < -amax:
         ang = -amax
         flags |= FLAG_TILT_LIMIT
-    G[uidx((u + L.CMD_ROTOR0 + i) * W + l)] = n
-    G[uidx((u + L.CMD_TILT0 + i) * W + l)] = ang
+    G[at(u + L.CMD_ROTOR0 + i, l)] = n
+    G[at(u + L.CMD_TILT0 + i, l)] = ang
     return flags
 
 
@@ -118,8 +117,7 @@ def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.n
     tilts zero; ``M_inv`` is the 4x4 inverse mixer. Returns flags."""
     G = _one_lane(np.ascontiguousarray(M_inv).ravel())
     flags = rotor_commands(thrust, mx, my, mz, G, 0, 0, nmax, 16)
-    for k in range(L.NU):
-        u[k] = G[uidx((16 + k) * W)]
+    store_rows(G, 0, 16, u)
     return flags
 
 
@@ -127,8 +125,8 @@ def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.n
 def _mix_rotor(thrust: float, mx: float, my: float, mz: float, G: np.ndarray, l: int,
                m: int, nmax: float, u: int, i: int) -> int:
     j = m + 4 * i
-    n2 = (G[uidx(j * W + l)] * thrust + G[uidx((j + 1) * W + l)] * mx + G[uidx((j + 2) * W + l)] * my
-          + G[uidx((j + 3) * W + l)] * mz)
+    n2 = (G[at(j, l)] * thrust + G[at(j + 1, l)] * mx + G[at(j + 2, l)] * my
+          + G[at(j + 3, l)] * mz)
     flags = 0
     if n2 < 0.0:
         n2 = 0.0
@@ -137,8 +135,8 @@ def _mix_rotor(thrust: float, mx: float, my: float, mz: float, G: np.ndarray, l:
     if n > nmax:
         n = nmax
         flags |= FLAG_ROTOR_LIMIT
-    G[uidx((u + L.CMD_ROTOR0 + i) * W + l)] = n
-    G[uidx((u + L.CMD_TILT0 + i) * W + l)] = 0.0
+    G[at(u + L.CMD_ROTOR0 + i, l)] = n
+    G[at(u + L.CMD_TILT0 + i, l)] = 0.0
     return flags
 
 

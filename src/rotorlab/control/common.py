@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, uidx
-from ..models.dynamics import load_rows
+from .._jit import jit_alloc
+from ..group import load_rows, store_rows
 
 NC = 96
 """Length of every controller parameter vector."""
@@ -57,7 +57,5 @@ def one_lane(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray) -> np.n
 @jit_alloc
 def unload_command(G: np.ndarray, u: np.ndarray, aux: np.ndarray) -> None:
     """Command and diagnostics of ``one_lane``'s vehicle into ``u`` and ``aux``."""
-    for k in range(L.NU):
-        u[k] = G[uidx((OL_U + k) * W)]
-    for k in range(L.NAUX):
-        aux[k] = G[uidx((OL_AUX + k) * W)]
+    store_rows(G, 0, OL_U, u)
+    store_rows(G, 0, OL_AUX, aux)

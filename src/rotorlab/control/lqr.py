@@ -23,12 +23,13 @@ import numpy as np
 import scipy.linalg
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, jit_inline
+from ..group import at
 from ..frames import world_to_body, wrap_angle
 from ..models.dynamics import attitude_state
 from .allocation import allocation_pinv, tilt_commands
 from .common import (CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, OL_AUX, OL_C, OL_P, OL_R,
-                     OL_U, OL_X, W, new_vector, one_lane, unload_command)
+                     OL_U, OL_X, new_vector, one_lane, unload_command)
 
 C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
 
@@ -115,12 +116,12 @@ def _gain_row(G: np.ndarray, l: int, k: int, i: int,
     # lane loop would keep it from vectorising)
     j = k + 6 * i
     a = 0.0
-    a -= G[uidx(j * W + l)] * e[0]
-    a -= G[uidx((j + 1) * W + l)] * e[1]
-    a -= G[uidx((j + 2) * W + l)] * e[2]
-    a -= G[uidx((j + 3) * W + l)] * e[3]
-    a -= G[uidx((j + 4) * W + l)] * e[4]
-    a -= G[uidx((j + 5) * W + l)] * e[5]
+    a -= G[at(j, l)] * e[0]
+    a -= G[at(j + 1, l)] * e[1]
+    a -= G[at(j + 2, l)] * e[2]
+    a -= G[at(j + 3, l)] * e[3]
+    a -= G[at(j + 4, l)] * e[4]
+    a -= G[at(j + 5, l)] * e[5]
     return a
 
 
@@ -131,19 +132,19 @@ def lqr_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int,
     after ``l`` are the rows where the state, reference, parameters, controller vector,
     command and diagnostics start): command ``u``; ``aux = [Fx, Fy, Fz, Mx, My, Mz, flags,
     0]`` (body wrench demanded, FRD)."""
-    m = G[uidx((c + CM_MASS) * W + l)]
-    ff = G[uidx((c + C_FF) * W + l)] != 0.0
+    m = G[at(c + CM_MASS, l)]
+    ff = G[at(c + C_FF, l)] != 0.0
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, x, p)
-    ep = (G[uidx((x + L.PX) * W + l)] - G[uidx((r + L.R_POS0) * W + l)],
-          G[uidx((x + L.VX) * W + l)] - G[uidx((r + L.R_VEL0) * W + l)],
-          G[uidx((x + L.PY) * W + l)] - G[uidx((r + L.R_POS0 + 1) * W + l)],
-          G[uidx((x + L.VY) * W + l)] - G[uidx((r + L.R_VEL0 + 1) * W + l)],
-          G[uidx((x + L.PZ) * W + l)] - G[uidx((r + L.R_POS0 + 2) * W + l)],
-          G[uidx((x + L.VZ) * W + l)] - G[uidx((r + L.R_VEL0 + 2) * W + l)])
-    et = (phi - G[uidx((r + L.R_ATT0) * W + l)], dphi - G[uidx((r + L.R_ATT_RATE0) * W + l)],
-          theta - G[uidx((r + L.R_ATT0 + 1) * W + l)], dtheta - G[uidx((r + L.R_ATT_RATE0 + 1) * W + l)],
-          wrap_angle(psi - G[uidx((r + L.R_ATT0 + 2) * W + l)]),
-          dpsi - G[uidx((r + L.R_ATT_RATE0 + 2) * W + l)])
+    ep = (G[at(x + L.PX, l)] - G[at(r + L.R_POS0, l)],
+          G[at(x + L.VX, l)] - G[at(r + L.R_VEL0, l)],
+          G[at(x + L.PY, l)] - G[at(r + L.R_POS0 + 1, l)],
+          G[at(x + L.VY, l)] - G[at(r + L.R_VEL0 + 1, l)],
+          G[at(x + L.PZ, l)] - G[at(r + L.R_POS0 + 2, l)],
+          G[at(x + L.VZ, l)] - G[at(r + L.R_VEL0 + 2, l)])
+    et = (phi - G[at(r + L.R_ATT0, l)], dphi - G[at(r + L.R_ATT_RATE0, l)],
+          theta - G[at(r + L.R_ATT0 + 1, l)], dtheta - G[at(r + L.R_ATT_RATE0 + 1, l)],
+          wrap_angle(psi - G[at(r + L.R_ATT0 + 2, l)]),
+          dpsi - G[at(r + L.R_ATT_RATE0 + 2, l)])
     uf0 = _gain_row(G, l, c + C_KPOS, 0, ep)
     uf1 = _gain_row(G, l, c + C_KPOS, 1, ep)
     uf2 = _gain_row(G, l, c + C_KPOS, 2, ep)
@@ -151,22 +152,22 @@ def lqr_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int,
     um1 = _gain_row(G, l, c + C_KATT, 1, et)
     um2 = _gain_row(G, l, c + C_KATT, 2, et)
     if ff:
-        uf0 += m * G[uidx((r + L.R_ACC0) * W + l)]
-        uf1 += m * G[uidx((r + L.R_ACC0 + 1) * W + l)]
-        uf2 += m * G[uidx((r + L.R_ACC0 + 2) * W + l)]
-        um0 += G[uidx((c + CM_IXX) * W + l)] * G[uidx((r + L.R_ATT_ACC0) * W + l)]
-        um1 += G[uidx((c + CM_IXX + 1) * W + l)] * G[uidx((r + L.R_ATT_ACC0 + 1) * W + l)]
-        um2 += G[uidx((c + CM_IXX + 2) * W + l)] * G[uidx((r + L.R_ATT_ACC0 + 2) * W + l)]
-    uf2 = uf2 - m * G[uidx((c + CM_G) * W + l)]
+        uf0 += m * G[at(r + L.R_ACC0, l)]
+        uf1 += m * G[at(r + L.R_ACC0 + 1, l)]
+        uf2 += m * G[at(r + L.R_ACC0 + 2, l)]
+        um0 += G[at(c + CM_IXX, l)] * G[at(r + L.R_ATT_ACC0, l)]
+        um1 += G[at(c + CM_IXX + 1, l)] * G[at(r + L.R_ATT_ACC0 + 1, l)]
+        um2 += G[at(c + CM_IXX + 2, l)] * G[at(r + L.R_ATT_ACC0 + 2, l)]
+    uf2 = uf2 - m * G[at(c + CM_G, l)]
     # U_F in body axes; U_M is the body moment
-    fx, fy, fz = world_to_body(G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)],
-                               G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)], uf0, uf1, uf2)
+    fx, fy, fz = world_to_body(G[at(x + L.QW, l)], G[at(x + L.QX, l)],
+                               G[at(x + L.QY, l)], G[at(x + L.QZ, l)], uf0, uf1, uf2)
     flags = tilt_commands(fx, fy, fz, um0, um1, um2, G, l, c + C_APINV,
-                          G[uidx((c + CM_NMAX) * W + l)], G[uidx((c + CM_TILT_MAX) * W + l)], u)
-    G[uidx(aux * W + l)], G[uidx((aux + 1) * W + l)], G[uidx((aux + 2) * W + l)] = fx, fy, fz
-    G[uidx((aux + 3) * W + l)], G[uidx((aux + 4) * W + l)], G[uidx((aux + 5) * W + l)] = um0, um1, um2
-    G[uidx((aux + 6) * W + l)] = flags
-    G[uidx((aux + 7) * W + l)] = 0.0
+                          G[at(c + CM_NMAX, l)], G[at(c + CM_TILT_MAX, l)], u)
+    G[at(aux, l)], G[at(aux + 1, l)], G[at(aux + 2, l)] = fx, fy, fz
+    G[at(aux + 3, l)], G[at(aux + 4, l)], G[at(aux + 5, l)] = um0, um1, um2
+    G[at(aux + 6, l)] = flags
+    G[at(aux + 7, l)] = 0.0
 
 
 @jit_alloc

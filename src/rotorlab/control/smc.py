@@ -36,13 +36,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, jit_inline
+from ..group import at
 from ..elementary import atan2
 from ..frames import wrap_angle
 from ..models.dynamics import attitude_state
 from .allocation import mixer_inverse, rotor_commands
 from .common import (CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, OL_AUX, OL_C, OL_P, OL_R,
-                     OL_U, OL_X, OL_YAW, W, new_vector, one_lane, unload_command)
+                     OL_U, OL_X, OL_YAW, new_vector, one_lane, unload_command)
 
 # controller parameter vector (shared length NC with every controller)
 C_MODE, C_ATT, C_ALT, C_XY, C_EPS, C_MAX_TILT, C_MINV = 0, 1, 4, 7, 10, 11, 12
@@ -113,9 +114,9 @@ def sliding_axis(x: float, dx: float, xd: float, dxd: float, ddxd: float, k: flo
 def smc_prepare(G: np.ndarray, l: int, r: int, yaw: int) -> None:
     """Sine and cosine of the reference yaw into rows ``yaw``, ``yaw + 1`` (the C library's
     trig, kept out of ``smc_law``'s loop so that it vectorises)."""
-    psi_d = G[uidx((r + L.R_ATT0 + 2) * W + l)]
-    G[uidx(yaw * W + l)] = math.sin(psi_d)
-    G[uidx((yaw + 1) * W + l)] = math.cos(psi_d)
+    psi_d = G[at(r + L.R_ATT0 + 2, l)]
+    G[at(yaw, l)] = math.sin(psi_d)
+    G[at(yaw + 1, l)] = math.cos(psi_d)
 
 
 @jit_inline
@@ -125,72 +126,72 @@ def smc_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int, aux: 
     after ``l`` are the rows where the state, reference, parameters, controller vector,
     command, diagnostics and the reference yaw's sine and cosine (``smc_prepare``) start):
     command ``u`` and ``aux = [S_phi, S_theta, S_psi, S_x, S_y, S_z, V, flags]``."""
-    m, g = G[uidx((c + CM_MASS) * W + l)], G[uidx((c + CM_G) * W + l)]
-    ixx, iyy = G[uidx((c + CM_IXX) * W + l)], G[uidx((c + CM_IYY) * W + l)]
-    izz = G[uidx((c + CM_IZZ) * W + l)]
-    eps = G[uidx((c + C_EPS) * W + l)]
+    m, g = G[at(c + CM_MASS, l)], G[at(c + CM_G, l)]
+    ixx, iyy = G[at(c + CM_IXX, l)], G[at(c + CM_IYY, l)]
+    izz = G[at(c + CM_IZZ, l)]
+    eps = G[at(c + C_EPS, l)]
     phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, x, p)
 
-    az, sz, vz = sliding_axis(G[uidx((x + L.PZ) * W + l)], G[uidx((x + L.VZ) * W + l)],
-                              G[uidx((r + L.R_POS0 + 2) * W + l)], G[uidx((r + L.R_VEL0 + 2) * W + l)],
-                              G[uidx((r + L.R_ACC0 + 2) * W + l)], G[uidx((c + C_ALT) * W + l)],
-                              G[uidx((c + C_ALT + 1) * W + l)], G[uidx((c + C_ALT + 2) * W + l)], eps,
+    az, sz, vz = sliding_axis(G[at(x + L.PZ, l)], G[at(x + L.VZ, l)],
+                              G[at(r + L.R_POS0 + 2, l)], G[at(r + L.R_VEL0 + 2, l)],
+                              G[at(r + L.R_ACC0 + 2, l)], G[at(c + C_ALT, l)],
+                              G[at(c + C_ALT + 1, l)], G[at(c + C_ALT + 2, l)], eps,
                               False)
     # cos phi cos theta = R33 = (w^2 - x^2 - y^2 + z^2) / |q|^2, no trig needed
-    q0, q1 = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
-    q2, q3 = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
+    q0, q1 = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
+    q2, q3 = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
     cc = (q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3) / (q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)
     if cc < 0.1:
         cc = 0.1
     thrust = m * (g - az) / cc
 
-    phi_d, theta_d = G[uidx((r + L.R_ATT0) * W + l)], G[uidx((r + L.R_ATT0 + 1) * W + l)]
-    psi_d = G[uidx((r + L.R_ATT0 + 2) * W + l)]
-    dphi_d, dtheta_d = G[uidx((r + L.R_ATT_RATE0) * W + l)], G[uidx((r + L.R_ATT_RATE0 + 1) * W + l)]
-    ddphi_d, ddtheta_d = G[uidx((r + L.R_ATT_ACC0) * W + l)], G[uidx((r + L.R_ATT_ACC0 + 1) * W + l)]
+    phi_d, theta_d = G[at(r + L.R_ATT0, l)], G[at(r + L.R_ATT0 + 1, l)]
+    psi_d = G[at(r + L.R_ATT0 + 2, l)]
+    dphi_d, dtheta_d = G[at(r + L.R_ATT_RATE0, l)], G[at(r + L.R_ATT_RATE0 + 1, l)]
+    ddphi_d, ddtheta_d = G[at(r + L.R_ATT_ACC0, l)], G[at(r + L.R_ATT_ACC0 + 1, l)]
     v_total = vz
     sx = 0.0
     sy = 0.0
-    if int(G[uidx((c + C_MODE) * W + l)]) == MODE_POSITION:
-        kx, qx, alx = (G[uidx((c + C_XY) * W + l)], G[uidx((c + C_XY + 1) * W + l)],
-                       G[uidx((c + C_XY + 2) * W + l)])
-        ax, sx, vx = sliding_axis(G[uidx((x + L.PX) * W + l)], G[uidx((x + L.VX) * W + l)],
-                                  G[uidx((r + L.R_POS0) * W + l)], G[uidx((r + L.R_VEL0) * W + l)],
-                                  G[uidx((r + L.R_ACC0) * W + l)], kx, qx, alx, eps, False)
-        ay, sy, vy = sliding_axis(G[uidx((x + L.PY) * W + l)], G[uidx((x + L.VY) * W + l)],
-                                  G[uidx((r + L.R_POS0 + 1) * W + l)],
-                                  G[uidx((r + L.R_VEL0 + 1) * W + l)],
-                                  G[uidx((r + L.R_ACC0 + 1) * W + l)], kx, qx, alx, eps, False)
+    if int(G[at(c + C_MODE, l)]) == MODE_POSITION:
+        kx, qx, alx = (G[at(c + C_XY, l)], G[at(c + C_XY + 1, l)],
+                       G[at(c + C_XY + 2, l)])
+        ax, sx, vx = sliding_axis(G[at(x + L.PX, l)], G[at(x + L.VX, l)],
+                                  G[at(r + L.R_POS0, l)], G[at(r + L.R_VEL0, l)],
+                                  G[at(r + L.R_ACC0, l)], kx, qx, alx, eps, False)
+        ay, sy, vy = sliding_axis(G[at(x + L.PY, l)], G[at(x + L.VY, l)],
+                                  G[at(r + L.R_POS0 + 1, l)],
+                                  G[at(r + L.R_VEL0 + 1, l)],
+                                  G[at(r + L.R_ACC0 + 1, l)], kx, qx, alx, eps, False)
         v_total += vx + vy
         t_pos = thrust if thrust > 1e-6 else 1e-6
         ux, uy = -m * ax / t_pos, -m * ay / t_pos
-        sp, cp = G[uidx(yaw * W + l)], G[uidx((yaw + 1) * W + l)]
+        sp, cp = G[at(yaw, l)], G[at(yaw + 1, l)]
         sphi = min(max(ux * sp - uy * cp, -1.0), 1.0)
         cphi = math.sqrt((1.0 - sphi) * (1.0 + sphi))      # cos phi_d >= 0
         phi_d = atan2(sphi, cphi)                           # asin(sphi)
         cphi = max(cphi, 6.123233995736766e-17)             # cos(pi/2) in doubles: finite
         sth = min(max((ux * cp + uy * sp) / cphi, -1.0), 1.0)
         theta_d = atan2(sth, math.sqrt((1.0 - sth) * (1.0 + sth)))
-        lim = G[uidx((c + C_MAX_TILT) * W + l)]
+        lim = G[at(c + C_MAX_TILT, l)]
         phi_d = min(max(phi_d, -lim), lim)
         theta_d = min(max(theta_d, -lim), lim)
         dphi_d = dtheta_d = ddphi_d = ddtheta_d = 0.0
 
-    k, q, al = G[uidx((c + C_ATT) * W + l)], G[uidx((c + C_ATT + 1) * W + l)], G[uidx((c + C_ATT + 2) * W + l)]
+    k, q, al = G[at(c + C_ATT, l)], G[at(c + C_ATT + 1, l)], G[at(c + C_ATT + 2, l)]
     aphi, sphi_, vphi = sliding_axis(phi, dphi, phi_d, dphi_d, ddphi_d, k, q, al, eps, False)
     ath, sth_, vth = sliding_axis(theta, dtheta, theta_d, dtheta_d, ddtheta_d, k, q, al, eps,
                                   False)
-    aps, sps, vps = sliding_axis(psi, dpsi, psi_d, G[uidx((r + L.R_ATT_RATE0 + 2) * W + l)],
-                                 G[uidx((r + L.R_ATT_ACC0 + 2) * W + l)], k, q, al, eps, True)
+    aps, sps, vps = sliding_axis(psi, dpsi, psi_d, G[at(r + L.R_ATT_RATE0 + 2, l)],
+                                 G[at(r + L.R_ATT_ACC0 + 2, l)], k, q, al, eps, True)
     v_total += vphi + vth + vps
     mx = ixx * aphi - dtheta * dpsi * (iyy - izz)
     my = iyy * ath - dphi * dpsi * (izz - ixx)
     mz = izz * aps - dphi * dtheta * (ixx - iyy)
-    flags = rotor_commands(thrust, mx, my, mz, G, l, c + C_MINV, G[uidx((c + CM_NMAX) * W + l)], u)
-    G[uidx(aux * W + l)], G[uidx((aux + 1) * W + l)], G[uidx((aux + 2) * W + l)] = sphi_, sth_, sps
-    G[uidx((aux + 3) * W + l)], G[uidx((aux + 4) * W + l)], G[uidx((aux + 5) * W + l)] = sx, sy, sz
-    G[uidx((aux + 6) * W + l)] = v_total
-    G[uidx((aux + 7) * W + l)] = flags
+    flags = rotor_commands(thrust, mx, my, mz, G, l, c + C_MINV, G[at(c + CM_NMAX, l)], u)
+    G[at(aux, l)], G[at(aux + 1, l)], G[at(aux + 2, l)] = sphi_, sth_, sps
+    G[at(aux + 3, l)], G[at(aux + 4, l)], G[at(aux + 5, l)] = sx, sy, sz
+    G[at(aux + 6, l)] = v_total
+    G[at(aux + 7, l)] = flags
 
 
 @jit_alloc

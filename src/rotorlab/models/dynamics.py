@@ -49,7 +49,8 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, jit_inline
+from ..group import at, load_rows, store_rows
 from ..elementary import SINCOS_MAX, sincos
 from ..frames import (body_rates_from_euler_rates, body_to_world, quat_to_euler,
                       quat_to_euler_trig)
@@ -63,12 +64,12 @@ NACTION = 9
 @jit_inline
 def _rotor_rate(n: float, n_c: float, G: np.ndarray, l: int, p: int, model: int) -> float:
     if model == L.ROTOR_FIRST_ORDER:
-        return (n_c - n) / G[uidx((p + L.P_ROTOR_TAU) * W + l)]
+        return (n_c - n) / G[at(p + L.P_ROTOR_TAU, l)]
     if model == L.ROTOR_DC_MOTOR:
-        b, b0 = G[uidx((p + L.P_MB) * W + l)], G[uidx((p + L.P_MBETA0) * W + l)]
-        b1, b2 = G[uidx((p + L.P_MBETA1) * W + l)], G[uidx((p + L.P_MBETA2) * W + l)]
-        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + G[uidx((p + L.P_MKW) * W + l)] * (n_c - n)
-        v = min(max(v, 0.0), G[uidx((p + L.P_VMAX) * W + l)])
+        b, b0 = G[at(p + L.P_MB, l)], G[at(p + L.P_MBETA0, l)]
+        b1, b2 = G[at(p + L.P_MBETA1, l)], G[at(p + L.P_MBETA2, l)]
+        v = (b0 + b1 * n_c + b2 * n_c * n_c) / b + G[at(p + L.P_MKW, l)] * (n_c - n)
+        v = min(max(v, 0.0), G[at(p + L.P_VMAX, l)])
         dn = b * v - b0 - b1 * n - b2 * n * n
         if n <= 0.0 and dn < 0.0:
             dn = 0.0
@@ -85,9 +86,9 @@ def servo_motion(a: float, a_dot: float, a_c: float, G: np.ndarray, l: int, p: i
     ``rate``; the acceleration feeds the servo reaction torque. A first-order servo has no
     rate state: its slot stays at zero.
     """
-    rmax = G[uidx((p + L.P_TILT_RATE_MAX) * W + l)]
+    rmax = G[at(p + L.P_TILT_RATE_MAX, l)]
     if model == L.SERVO_FIRST_ORDER:
-        tau = G[uidx((p + L.P_SERVO_TAU) * W + l)]
+        tau = G[at(p + L.P_SERVO_TAU, l)]
         rate = (a_c - a) / tau
         if rate > rmax:
             return rmax, 0.0, 0.0
@@ -95,7 +96,7 @@ def servo_motion(a: float, a_dot: float, a_c: float, G: np.ndarray, l: int, p: i
             return -rmax, 0.0, 0.0
         return rate, 0.0, -rate / tau
     if model == L.SERVO_SECOND_ORDER:
-        wn, zeta = G[uidx((p + L.P_SERVO_WN) * W + l)], G[uidx((p + L.P_SERVO_ZETA) * W + l)]
+        wn, zeta = G[at(p + L.P_SERVO_WN, l)], G[at(p + L.P_SERVO_ZETA, l)]
         acc = wn * wn * (a_c - a) - 2.0 * zeta * wn * a_dot
         if (a_dot >= rmax and acc > 0.0) or (a_dot <= -rmax and acc < 0.0):
             acc = 0.0
@@ -105,9 +106,9 @@ def servo_motion(a: float, a_dot: float, a_c: float, G: np.ndarray, l: int, p: i
 
 @jit_inline
 def _tilt_sincos(G: np.ndarray, l: int, x: int, trig: int, i: int) -> None:
-    s, c = sincos(G[uidx((x + L.TILT0 + i) * W + l)])
-    G[uidx((trig + i) * W + l)] = s
-    G[uidx((trig + 4 + i) * W + l)] = c
+    s, c = sincos(G[at(x + L.TILT0 + i, l)])
+    G[at(trig + i, l)] = s
+    G[at(trig + 4 + i, l)] = c
 
 
 @jit_inline
@@ -128,10 +129,10 @@ def tilt_sincos_fixup(G: np.ndarray, l: int, x: int, trig: int) -> None:
     """The C library's sine and cosine for any tilt beyond ``SINCOS_MAX`` rad (a branch
     almost never taken; kept out of the vectorised loop)."""
     for i in range(4):
-        a = G[uidx((x + L.TILT0 + i) * W + l)]
+        a = G[at(x + L.TILT0 + i, l)]
         if not abs(a) <= SINCOS_MAX:
-            G[uidx((trig + i) * W + l)] = math.sin(a)
-            G[uidx((trig + 4 + i) * W + l)] = math.cos(a)
+            G[at(trig + i, l)] = math.sin(a)
+            G[at(trig + 4 + i, l)] = math.cos(a)
 
 
 @jit_inline
@@ -143,15 +144,15 @@ def _add_rotor(acc: tuple[float, float, float, float, float, float, float, float
     # rotor i's actuator derivatives into d, its action added to acc (unrolled by hand: a
     # loop over the rotors accumulating floats would keep the lane loop from vectorising)
     fx, fy, fz, mx, my, mz, hx, hy, hz = acc
-    n = G[uidx((x + L.ROTOR0 + i) * W + l)]
-    G[uidx((d + L.ROTOR0 + i) * W + l)] = _rotor_rate(n, G[uidx((u + L.CMD_ROTOR0 + i) * W + l)], G, l,
+    n = G[at(x + L.ROTOR0 + i, l)]
+    G[at(d + L.ROTOR0 + i, l)] = _rotor_rate(n, G[at(u + L.CMD_ROTOR0 + i, l)], G, l,
                                                 p, rotor_model)
-    rate, dslot, a_acc = servo_motion(G[uidx((x + L.TILT0 + i) * W + l)],
-                                      G[uidx((x + L.TILT_RATE0 + i) * W + l)],
-                                      G[uidx((u + L.CMD_TILT0 + i) * W + l)], G, l, p, servo_model)
-    G[uidx((d + L.TILT0 + i) * W + l)] = rate
-    G[uidx((d + L.TILT_RATE0 + i) * W + l)] = dslot
-    sal, cal = G[uidx((trig + i) * W + l)], G[uidx((trig + 4 + i) * W + l)]
+    rate, dslot, a_acc = servo_motion(G[at(x + L.TILT0 + i, l)],
+                                      G[at(x + L.TILT_RATE0 + i, l)],
+                                      G[at(u + L.CMD_TILT0 + i, l)], G, l, p, servo_model)
+    G[at(d + L.TILT0 + i, l)] = rate
+    G[at(d + L.TILT_RATE0 + i, l)] = dslot
+    sal, cal = G[at(trig + i, l)], G[at(trig + 4 + i, l)]
     n2 = n * n
     r = rotor_wrench(G, l, p, i, n2 * sal, n2 * cal)
     fx += r[0]
@@ -161,14 +162,14 @@ def _add_rotor(acc: tuple[float, float, float, float, float, float, float, float
     my += r[4]
     mz += r[5]
     if gyro or react:
-        ca, sa = G[uidx((p + L.P_ARM_COS0 + i) * W + l)], G[uidx((p + L.P_ARM_SIN0 + i) * W + l)]
+        ca, sa = G[at(p + L.P_ARM_COS0 + i, l)], G[at(p + L.P_ARM_SIN0 + i, l)]
         # rotor-frame axes in the body: e_x = Rz(a) e_x, e_z = Rz(a) Rx(alpha) e_z
         ezx, ezy, ezz = sa * sal, -ca * sal, cal
         if react:
             mx -= ja * a_acc * ca
             my -= ja * a_acc * sa
         if gyro:
-            h = jr * G[uidx((p + L.P_SPIN0 + i) * W + l)] * n
+            h = jr * G[at(p + L.P_SPIN0 + i, l)] * n
             # tilt-rate part: h rate (e_x x e_z), e_x = [ca, sa, 0]
             mx += h * rate * (sa * ezz)
             my += h * rate * (-ca * ezz)
@@ -190,11 +191,11 @@ def actuator_wrench(G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig:
     ``J_p s_i n_i (omega + dalpha_i/dt e_x,i) x e_z,i`` is linear in ``omega``. The tilts'
     sines and cosines are read from rows ``trig`` (``tilt_sincos``).
     """
-    rotor_model = int(G[uidx((p + L.P_ROTOR_MODEL) * W + l)])
-    servo_model = int(G[uidx((p + L.P_SERVO_MODEL) * W + l)])
-    gyro = G[uidx((p + L.P_GYRO) * W + l)] != 0.0
-    react = G[uidx((p + L.P_SERVO_REACTION) * W + l)] != 0.0
-    jr, ja = G[uidx((p + L.P_JR) * W + l)], G[uidx((p + L.P_JA) * W + l)]
+    rotor_model = int(G[at(p + L.P_ROTOR_MODEL, l)])
+    servo_model = int(G[at(p + L.P_SERVO_MODEL, l)])
+    gyro = G[at(p + L.P_GYRO, l)] != 0.0
+    react = G[at(p + L.P_SERVO_REACTION, l)] != 0.0
+    jr, ja = G[at(p + L.P_JR, l)], G[at(p + L.P_JA, l)]
     acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     acc = _add_rotor(acc, G, l, x, u, p, d, trig, 0, rotor_model, servo_model, gyro, react,
                      jr, ja)
@@ -204,9 +205,9 @@ def actuator_wrench(G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig:
                      jr, ja)
     acc = _add_rotor(acc, G, l, x, u, p, d, trig, 3, rotor_model, servo_model, gyro, react,
                      jr, ja)
-    G[uidx(w * W + l)], G[uidx((w + 1) * W + l)], G[uidx((w + 2) * W + l)] = acc[0], acc[1], acc[2]
-    G[uidx((w + 3) * W + l)], G[uidx((w + 4) * W + l)], G[uidx((w + 5) * W + l)] = acc[3], acc[4], acc[5]
-    G[uidx((w + 6) * W + l)], G[uidx((w + 7) * W + l)], G[uidx((w + 8) * W + l)] = acc[6], acc[7], acc[8]
+    G[at(w, l)], G[at(w + 1, l)], G[at(w + 2, l)] = acc[0], acc[1], acc[2]
+    G[at(w + 3, l)], G[at(w + 4, l)], G[at(w + 5, l)] = acc[3], acc[4], acc[5]
+    G[at(w + 6, l)], G[at(w + 7, l)], G[at(w + 8, l)] = acc[6], acc[7], acc[8]
 
 
 @jit_inline
@@ -216,48 +217,48 @@ def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, d: int,
     ``w`` (see ``actuator_wrench``). ``small_angle_possible``: a compile-time constant, False
     when no vehicle of the group uses the papers' eq. 9 kinematics (their trig calls would
     keep the lane loop from vectorising)."""
-    qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
-    qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
-    w0, w1, w2 = G[uidx((x + L.WX) * W + l)], G[uidx((x + L.WY) * W + l)], G[uidx((x + L.WZ) * W + l)]
+    qw, qx = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
+    qy, qz = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
+    w0, w1, w2 = G[at(x + L.WX, l)], G[at(x + L.WY, l)], G[at(x + L.WZ, l)]
     bp, bq, br = w0, w1, w2
     if small_angle_possible:
-        if G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0:
+        if G[at(p + L.P_SMALL_ANGLE, l)] != 0.0:
             phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
             bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
-    m = G[uidx((p + L.P_MASS) * W + l)]
-    ax, ay, az = body_to_world(qw, qx, qy, qz, G[uidx(w * W + l)], G[uidx((w + 1) * W + l)],
-                               G[uidx((w + 2) * W + l)])
-    G[uidx((d + L.PX) * W + l)] = G[uidx((x + L.VX) * W + l)]
-    G[uidx((d + L.PY) * W + l)] = G[uidx((x + L.VY) * W + l)]
-    G[uidx((d + L.PZ) * W + l)] = G[uidx((x + L.VZ) * W + l)]
-    G[uidx((d + L.VX) * W + l)] = ax / m
-    G[uidx((d + L.VY) * W + l)] = ay / m
-    G[uidx((d + L.VZ) * W + l)] = az / m + G[uidx((p + L.P_G) * W + l)]
-    ixx, iyy = G[uidx((p + L.P_IXX) * W + l)], G[uidx((p + L.P_IYY) * W + l)]
-    izz = G[uidx((p + L.P_IZZ) * W + l)]
-    h0, h1, h2 = G[uidx((w + 6) * W + l)], G[uidx((w + 7) * W + l)], G[uidx((w + 8) * W + l)]
-    mx = G[uidx((w + 3) * W + l)] + w1 * h2 - w2 * h1
-    my = G[uidx((w + 4) * W + l)] + w2 * h0 - w0 * h2
-    mz = G[uidx((w + 5) * W + l)] + w0 * h1 - w1 * h0
-    if G[uidx((p + L.P_RIGID_COUPLING) * W + l)] != 0.0:
+    m = G[at(p + L.P_MASS, l)]
+    ax, ay, az = body_to_world(qw, qx, qy, qz, G[at(w, l)], G[at(w + 1, l)],
+                               G[at(w + 2, l)])
+    G[at(d + L.PX, l)] = G[at(x + L.VX, l)]
+    G[at(d + L.PY, l)] = G[at(x + L.VY, l)]
+    G[at(d + L.PZ, l)] = G[at(x + L.VZ, l)]
+    G[at(d + L.VX, l)] = ax / m
+    G[at(d + L.VY, l)] = ay / m
+    G[at(d + L.VZ, l)] = az / m + G[at(p + L.P_G, l)]
+    ixx, iyy = G[at(p + L.P_IXX, l)], G[at(p + L.P_IYY, l)]
+    izz = G[at(p + L.P_IZZ, l)]
+    h0, h1, h2 = G[at(w + 6, l)], G[at(w + 7, l)], G[at(w + 8, l)]
+    mx = G[at(w + 3, l)] + w1 * h2 - w2 * h1
+    my = G[at(w + 4, l)] + w2 * h0 - w0 * h2
+    mz = G[at(w + 5, l)] + w0 * h1 - w1 * h0
+    if G[at(p + L.P_RIGID_COUPLING, l)] != 0.0:
         mx -= w1 * w2 * (izz - iyy)
         my -= w2 * w0 * (ixx - izz)
         mz -= w0 * w1 * (iyy - ixx)
-    G[uidx((d + L.WX) * W + l)] = mx / ixx
-    G[uidx((d + L.WY) * W + l)] = my / iyy
-    G[uidx((d + L.WZ) * W + l)] = mz / izz
-    G[uidx((d + L.QW) * W + l)] = 0.5 * (-qx * bp - qy * bq - qz * br)
-    G[uidx((d + L.QX) * W + l)] = 0.5 * (qw * bp + qy * br - qz * bq)
-    G[uidx((d + L.QY) * W + l)] = 0.5 * (qw * bq + qz * bp - qx * br)
-    G[uidx((d + L.QZ) * W + l)] = 0.5 * (qw * br + qx * bq - qy * bp)
+    G[at(d + L.WX, l)] = mx / ixx
+    G[at(d + L.WY, l)] = my / iyy
+    G[at(d + L.WZ, l)] = mz / izz
+    G[at(d + L.QW, l)] = 0.5 * (-qx * bp - qy * bq - qz * br)
+    G[at(d + L.QX, l)] = 0.5 * (qw * bp + qy * br - qz * bq)
+    G[at(d + L.QY, l)] = 0.5 * (qw * bq + qz * bp - qx * br)
+    G[at(d + L.QZ, l)] = 0.5 * (qw * br + qx * bq - qy * bp)
 
 
 @jit_inline
 def actuators_frozen(G: np.ndarray, l: int, p: int) -> bool:
     """True when no actuator has dynamics (ideal rotors and servos): their state and so the
     rotors' action ``w`` stay constant over an integration step."""
-    return (int(G[uidx((p + L.P_ROTOR_MODEL) * W + l)]) == L.ROTOR_IDEAL
-            and int(G[uidx((p + L.P_SERVO_MODEL) * W + l)]) == L.SERVO_IDEAL)
+    return (int(G[at(p + L.P_ROTOR_MODEL, l)]) == L.ROTOR_IDEAL
+            and int(G[at(p + L.P_SERVO_MODEL, l)]) == L.SERVO_IDEAL)
 
 
 @jit_inline
@@ -270,10 +271,10 @@ def attitude_state(G: np.ndarray, l: int, x: int, p: int) -> tuple[float, float,
     hold the Euler rates already.
     """
     phi, theta, psi, sf, cf, st, ct = quat_to_euler_trig(
-        G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)], G[uidx((x + L.QY) * W + l)],
-        G[uidx((x + L.QZ) * W + l)])
-    pr, qr, rr = G[uidx((x + L.WX) * W + l)], G[uidx((x + L.WY) * W + l)], G[uidx((x + L.WZ) * W + l)]
-    if G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0:
+        G[at(x + L.QW, l)], G[at(x + L.QX, l)], G[at(x + L.QY, l)],
+        G[at(x + L.QZ, l)])
+    pr, qr, rr = G[at(x + L.WX, l)], G[at(x + L.WY, l)], G[at(x + L.WZ, l)]
+    if G[at(p + L.P_SMALL_ANGLE, l)] != 0.0:
         return phi, theta, psi, pr, qr, rr
     if abs(ct) < 1e-9:
         ct = 1e-9 if ct >= 0.0 else -1e-9
@@ -286,20 +287,6 @@ def attitude_state(G: np.ndarray, l: int, x: int, p: int) -> tuple[float, float,
 _X, _U, _P, _D, _TRIG, _WR = 0, L.NX, L.NX + L.NU, L.NX + L.NU + L.NP, 2 * L.NX + L.NU + L.NP, \
     2 * L.NX + L.NU + L.NP + 8
 _ROWS = _WR + NACTION
-
-
-@jit_inline
-def load_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
-    """Copy vector ``v`` into lane ``l`` of the rows starting at ``row``."""
-    for k in range(v.shape[0]):
-        G[uidx((row + k) * W + l)] = v[k]
-
-
-@jit_inline
-def store_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
-    """Copy lane ``l`` of the rows starting at ``row`` into vector ``v``."""
-    for k in range(v.shape[0]):
-        v[k] = G[uidx((row + k) * W + l)]
 
 
 @jit_alloc

@@ -26,14 +26,15 @@ import numba
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_alloc, jit_inline, uidx
+from .._jit import jit, jit_alloc, jit_inline
+from ..group import at, load_rows, store_rows
 from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.common import NC
 from ..control.lqr import lqr_law
 from ..control.smc import smc_law, smc_prepare
 from ..elementary import atan2
 from ..frames import euler_quat_components
-from ..models.dynamics import NACTION, load_rows, store_rows
+from ..models.dynamics import NACTION
 from ..references import NRP, reference
 from .integrate import group_flags, rk4_group
 
@@ -95,30 +96,30 @@ def control_step(kind: int, G: np.ndarray, nl: int) -> None:
     else:
         for i in range(L.NU):
             for l in range(nl):
-                G[uidx((G_U + i) * W + l)] = G[uidx((G_C + i) * W + l)]
+                G[at(G_U + i, l)] = G[at(G_C + i, l)]
         for i in range(L.NAUX):
             for l in range(nl):
-                G[uidx((G_AUX + i) * W + l)] = 0.0
+                G[at(G_AUX + i, l)] = 0.0
 
 
 @jit_inline
 def _apply_rotor(G: np.ndarray, l: int, i: int, rotor_ideal: bool, servo_ideal: bool) -> None:
-    n = G[uidx((G_X + L.ROTOR0 + i) * W + l)]
-    a = G[uidx((G_X + L.TILT0 + i) * W + l)]
-    rate = G[uidx((G_X + L.TILT_RATE0 + i) * W + l)]
-    G[uidx((G_X + L.ROTOR0 + i) * W + l)] = (G[uidx((G_U + L.CMD_ROTOR0 + i) * W + l)]
+    n = G[at(G_X + L.ROTOR0 + i, l)]
+    a = G[at(G_X + L.TILT0 + i, l)]
+    rate = G[at(G_X + L.TILT_RATE0 + i, l)]
+    G[at(G_X + L.ROTOR0 + i, l)] = (G[at(G_U + L.CMD_ROTOR0 + i, l)]
                                              if rotor_ideal else n)
-    G[uidx((G_X + L.TILT0 + i) * W + l)] = (G[uidx((G_U + L.CMD_TILT0 + i) * W + l)]
+    G[at(G_X + L.TILT0 + i, l)] = (G[at(G_U + L.CMD_TILT0 + i, l)]
                                             if servo_ideal else a)
-    G[uidx((G_X + L.TILT_RATE0 + i) * W + l)] = 0.0 if servo_ideal else rate
+    G[at(G_X + L.TILT_RATE0 + i, l)] = 0.0 if servo_ideal else rate
 
 
 @jit_inline
 def apply_command(G: np.ndarray, l: int) -> None:
     """Ideal actuators reach their command at once: write it into the state (the rotors
     unrolled by hand, so that a loop of it over the lanes vectorises)."""
-    rotor_ideal = int(G[uidx((G_P + L.P_ROTOR_MODEL) * W + l)]) == L.ROTOR_IDEAL
-    servo_ideal = int(G[uidx((G_P + L.P_SERVO_MODEL) * W + l)]) == L.SERVO_IDEAL
+    rotor_ideal = int(G[at(G_P + L.P_ROTOR_MODEL, l)]) == L.ROTOR_IDEAL
+    servo_ideal = int(G[at(G_P + L.P_SERVO_MODEL, l)]) == L.SERVO_IDEAL
     _apply_rotor(G, l, 0, rotor_ideal, servo_ideal)
     _apply_rotor(G, l, 1, rotor_ideal, servo_ideal)
     _apply_rotor(G, l, 2, rotor_ideal, servo_ideal)
@@ -130,23 +131,23 @@ def _summarise(G: np.ndarray, l: int) -> None:
     x, r, sm, cache = G_X, G_R, G_SUM, G_CACHE
     e2 = 0.0
     for k in range(3):
-        e2 += (G[uidx((x + L.PX + k) * W + l)] - G[uidx((r + L.R_POS0 + k) * W + l)]) ** 2
-    G[uidx((sm + S_POS_SQ) * W + l)] += e2
-    G[uidx((sm + S_POS_MAX) * W + l)] = max(G[uidx((sm + S_POS_MAX) * W + l)], math.sqrt(e2))
-    qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
-    qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
+        e2 += (G[at(x + L.PX + k, l)] - G[at(r + L.R_POS0 + k, l)]) ** 2
+    G[at(sm + S_POS_SQ, l)] += e2
+    G[at(sm + S_POS_MAX, l)] = max(G[at(sm + S_POS_MAX, l)], math.sqrt(e2))
+    qw, qx = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
+    qy, qz = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
     # attitude error: angle of R_ref^T R (rad), independent of the Euler split; the
     # reference's quaternion is recomputed only when its attitude changes
-    a0, a1 = G[uidx((r + L.R_ATT0) * W + l)], G[uidx((r + L.R_ATT0 + 1) * W + l)]
-    a2 = G[uidx((r + L.R_ATT0 + 2) * W + l)]
-    if (G[uidx((cache + 3) * W + l)] == 0.0 or G[uidx(cache * W + l)] != a0
-            or G[uidx((cache + 1) * W + l)] != a1 or G[uidx((cache + 2) * W + l)] != a2):
-        G[uidx(cache * W + l)], G[uidx((cache + 1) * W + l)], G[uidx((cache + 2) * W + l)] = a0, a1, a2
+    a0, a1 = G[at(r + L.R_ATT0, l)], G[at(r + L.R_ATT0 + 1, l)]
+    a2 = G[at(r + L.R_ATT0 + 2, l)]
+    if (G[at(cache + 3, l)] == 0.0 or G[at(cache, l)] != a0
+            or G[at(cache + 1, l)] != a1 or G[at(cache + 2, l)] != a2):
+        G[at(cache, l)], G[at(cache + 1, l)], G[at(cache + 2, l)] = a0, a1, a2
         c = euler_quat_components(a0, a1, a2)
         for k in range(4):
-            G[uidx((cache + 3 + k) * W + l)] = c[k]
-    rw, rx = G[uidx((cache + 3) * W + l)], G[uidx((cache + 4) * W + l)]
-    ry, rz = G[uidx((cache + 5) * W + l)], G[uidx((cache + 6) * W + l)]
+            G[at(cache + 3 + k, l)] = c[k]
+    rw, rx = G[at(cache + 3, l)], G[at(cache + 4, l)]
+    ry, rz = G[at(cache + 5, l)], G[at(cache + 6, l)]
     # q_ref^* (x) q = [ew, ev]; angle 2 atan2(|ev|, |ew|): accurate to about 1e-16 rad for
     # small errors, where 2 acos(ew) loses half the digits, and for a quaternion of any norm
     ew = rw * qw + rx * qx + ry * qy + rz * qz
@@ -154,14 +155,14 @@ def _summarise(G: np.ndarray, l: int) -> None:
     ey = rw * qy - qw * ry - (rz * qx - rx * qz)
     ez = rw * qz - qw * rz - (rx * qy - ry * qx)
     ang = 2.0 * atan2(math.sqrt(ex * ex + ey * ey + ez * ez), abs(ew))
-    G[uidx((sm + S_ATT_SQ) * W + l)] += ang * ang
-    G[uidx((sm + S_ATT_MAX) * W + l)] = max(G[uidx((sm + S_ATT_MAX) * W + l)], ang)
+    G[at(sm + S_ATT_SQ, l)] += ang * ang
+    G[at(sm + S_ATT_MAX, l)] = max(G[at(sm + S_ATT_MAX, l)], ang)
     for i in range(4):
-        G[uidx((sm + S_ROTOR_MAX) * W + l)] = max(G[uidx((sm + S_ROTOR_MAX) * W + l)],
-                                            G[uidx((x + L.ROTOR0 + i) * W + l)])
-        G[uidx((sm + S_TILT_MAX) * W + l)] = max(G[uidx((sm + S_TILT_MAX) * W + l)],
-                                           abs(G[uidx((x + L.TILT0 + i) * W + l)]))
-    G[uidx((sm + S_SAMPLES) * W + l)] += 1.0
+        G[at(sm + S_ROTOR_MAX, l)] = max(G[at(sm + S_ROTOR_MAX, l)],
+                                            G[at(x + L.ROTOR0 + i, l)])
+        G[at(sm + S_TILT_MAX, l)] = max(G[at(sm + S_TILT_MAX, l)],
+                                           abs(G[at(x + L.TILT0 + i, l)]))
+    G[at(sm + S_SAMPLES, l)] += 1.0
 
 
 @jit_alloc
@@ -179,9 +180,9 @@ def summary_sample(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
 @jit_inline
 def _flags(kind: int, G: np.ndarray, l: int) -> int:
     if kind == CTRL_LQR:
-        return int(G[uidx((G_AUX + 6) * W + l)])
+        return int(G[at(G_AUX + 6, l)])
     if kind == CTRL_SMC:
-        return int(G[uidx((G_AUX + 7) * W + l)])
+        return int(G[at(G_AUX + 7, l)])
     return 0
 
 
@@ -190,34 +191,34 @@ def _check(G: np.ndarray, nl: int, flip_cos: float) -> None:
     # status code of each lane's state into row G_CHK; loops over the lanes innermost and
     # no early exit, so that they vectorise
     for l in range(nl):
-        G[uidx(G_CHK * W + l)] = 0.0
+        G[at(G_CHK, l)] = 0.0
     for i in range(L.NX):
         for l in range(nl):
-            bad = not math.isfinite(G[uidx((G_X + i) * W + l)])
-            G[uidx(G_CHK * W + l)] = 1.0 if bad else G[uidx(G_CHK * W + l)]
+            bad = not math.isfinite(G[at(G_X + i, l)])
+            G[at(G_CHK, l)] = 1.0 if bad else G[at(G_CHK, l)]
     for l in range(nl):
-        nmax = G[uidx((G_P + L.P_NMAX) * W + l)] * (1.0 + 1e-6)
-        over = ((G[uidx((G_X + L.ROTOR0) * W + l)] > nmax) | (G[uidx((G_X + L.ROTOR0 + 1) * W + l)] > nmax)
-                | (G[uidx((G_X + L.ROTOR0 + 2) * W + l)] > nmax)
-                | (G[uidx((G_X + L.ROTOR0 + 3) * W + l)] > nmax))
-        qx, qy = G[uidx((G_X + L.QX) * W + l)], G[uidx((G_X + L.QY) * W + l)]
+        nmax = G[at(G_P + L.P_NMAX, l)] * (1.0 + 1e-6)
+        over = ((G[at(G_X + L.ROTOR0, l)] > nmax) | (G[at(G_X + L.ROTOR0 + 1, l)] > nmax)
+                | (G[at(G_X + L.ROTOR0 + 2, l)] > nmax)
+                | (G[at(G_X + L.ROTOR0 + 3, l)] > nmax))
+        qx, qy = G[at(G_X + L.QX, l)], G[at(G_X + L.QY, l)]
         r33 = 1.0 - 2.0 * (qx * qx + qy * qy)   # cosine of the tilt of body z from world z
         code = STATUS_FLIP if r33 < flip_cos else STATUS_OK
         code = STATUS_OVERSPEED if over else code
-        G[uidx(G_CHK * W + l)] = STATUS_NONFINITE if G[uidx(G_CHK * W + l)] != 0.0 else code
+        G[at(G_CHK, l)] = STATUS_NONFINITE if G[at(G_CHK, l)] != 0.0 else code
 
 
 @jit_inline
 def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.ndarray,
             rec_r: np.ndarray, rec_aux: np.ndarray) -> None:
     for i in range(L.NX):
-        rec_x[b, n, i] = G[uidx((G_X + i) * W + l)]
+        rec_x[b, n, i] = G[at(G_X + i, l)]
     for i in range(L.NU):
-        rec_u[b, n, i] = G[uidx((G_U + i) * W + l)]
+        rec_u[b, n, i] = G[at(G_U + i, l)]
     for i in range(L.NR):
-        rec_r[b, n, i] = G[uidx((G_R + i) * W + l)]
+        rec_r[b, n, i] = G[at(G_R + i, l)]
     for i in range(L.NAUX):
-        rec_aux[b, n, i] = G[uidx((G_AUX + i) * W + l)]
+        rec_aux[b, n, i] = G[at(G_AUX + i, l)]
 
 
 @jit_inline
@@ -226,16 +227,16 @@ def _retire(G: np.ndarray, l: int, b: int, k: int, X: np.ndarray, summary: np.nd
     # the vehicle in lane l is done at step k: write out what it leaves; a failed one's
     # lane flies on from rest at the origin (finite numbers, read by nobody)
     for i in range(L.NX):
-        X[b, i] = G[uidx((G_X + i) * W + l)]
+        X[b, i] = G[at(G_X + i, l)]
     for i in range(NSUM):
-        summary[b, i] = G[uidx((G_SUM + i) * W + l)]
-    status[b] = int(G[uidx(G_STATUS * W + l)])
+        summary[b, i] = G[at(G_SUM + i, l)]
+    status[b] = int(G[at(G_STATUS, l)])
     steps[b] = k
-    G[uidx(G_LIVE * W + l)] = 0.0
+    G[at(G_LIVE, l)] = 0.0
     if failed:
         for i in range(L.NX):
-            G[uidx((G_X + i) * W + l)] = 0.0
-        G[uidx((G_X + L.QW) * W + l)] = 1.0
+            G[at(G_X + i, l)] = 0.0
+        G[at(G_X + L.QW, l)] = 1.0
 
 
 @jit
@@ -263,7 +264,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
     frozen, small = group_flags(G, nl, G_P)
     live = 0
     for l in range(nl):
-        live += int(G[uidx(G_LIVE * W + l)])
+        live += int(G[at(G_LIVE, l)])
     k = k0
     while live > 0:
         t = k * dt
@@ -281,12 +282,12 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
                 if overspeed_fails and (fl & FLAG_ROTOR_LIMIT):
                     code = STATUS_OVERSPEED
                 for i in range(L.NU):
-                    if not math.isfinite(G[uidx((G_U + i) * W + l)]):
+                    if not math.isfinite(G[at(G_U + i, l)]):
                         code = STATUS_NONFINITE
-                G[uidx(G_STATUS * W + l)] = code
-                failing = failing or (code != STATUS_OK and G[uidx(G_LIVE * W + l)] != 0.0)
+                G[at(G_STATUS, l)] = code
+                failing = failing or (code != STATUS_OK and G[at(G_LIVE, l)] != 0.0)
                 s = G_SUM + S_FLAGS
-                G[uidx(s * W + l)] = float(int(G[uidx(s * W + l)]) | fl)
+                G[at(s, l)] = float(int(G[at(s, l)]) | fl)
             for l in range(nl):
                 apply_command(G, l)
             if k % summary_every == 0:
@@ -295,13 +296,13 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
         if do_rec or failing:
             for l in range(nl):
                 b = b0 + l
-                if G[uidx(G_LIVE * W + l)] != 0.0 and n_rec[b] < cap and (
-                        do_rec or G[uidx(G_STATUS * W + l)] != STATUS_OK):
+                if G[at(G_LIVE, l)] != 0.0 and n_rec[b] < cap and (
+                        do_rec or G[at(G_STATUS, l)] != STATUS_OK):
                     _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
                     n_rec[b] += 1
         if failing:
             for l in range(nl):
-                if G[uidx(G_LIVE * W + l)] != 0.0 and G[uidx(G_STATUS * W + l)] != STATUS_OK:
+                if G[at(G_LIVE, l)] != 0.0 and G[at(G_STATUS, l)] != STATUS_OK:
                     _retire(G, l, b0 + l, k, X, summary, status, steps, True)
                     live -= 1
         if live == 0 or k >= n_steps:
@@ -311,9 +312,9 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
         k += 1
         _check(G, nl, flip_cos)
         for l in range(nl):
-            if G[uidx(G_CHK * W + l)] != STATUS_OK and G[uidx(G_LIVE * W + l)] != 0.0:
+            if G[at(G_CHK, l)] != STATUS_OK and G[at(G_LIVE, l)] != 0.0:
                 b = b0 + l
-                G[uidx(G_STATUS * W + l)] = G[uidx(G_CHK * W + l)]
+                G[at(G_STATUS, l)] = G[at(G_CHK, l)]
                 if n_rec[b] < cap:
                     reference(k * dt, ref_kind, G, l, G_RP, G_R)
                     _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
@@ -322,7 +323,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
                 live -= 1
     if last and k >= n_steps:
         for l in range(nl):
-            if G[uidx(G_LIVE * W + l)] != 0.0:
+            if G[at(G_LIVE, l)] != 0.0:
                 _retire(G, l, b0 + l, k, X, summary, status, steps, False)
     return k
 
@@ -341,7 +342,7 @@ def fill_group(G: np.ndarray, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: n
         load_rows(G, l, G_P, P[b])
         load_rows(G, l, G_C, C[b])
         load_rows(G, l, G_RP, Rp[b])
-        G[uidx(G_LIVE * W + l)] = 1.0
+        G[at(G_LIVE, l)] = 1.0
 
 
 def new_group(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray, b0: int,
@@ -471,15 +472,16 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
     n_rec = np.zeros(1, dtype=np.int64)
     X = np.array(x, dtype=np.float64)[None]
     S = np.zeros((1, NSUM))
-    cap = rec_x.shape[0]
-    rec = [np.ascontiguousarray(a[:cap], dtype=np.float64)[None]
-           for a in (rec_x, rec_u, rec_r, rec_aux)]
 
     def rows(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(a, dtype=np.float64)[None]
 
+    cap = rec_x.shape[0]
+    rec = [rows(a[:cap]) for a in (rec_x, rec_u, rec_r, rec_aux)]
+
     run_batch(X, rows(P), ctrl_kind, rows(C), ref_kind, rows(Rp), dt, n_steps, ctrl_every,
-              rec_every, rows(limits)[0], *rec, S, status, steps, n_rec)
+              rec_every, np.ascontiguousarray(limits, dtype=np.float64), *rec, S, status,
+              steps, n_rec)
     x[:] = X[0]
     summary[:] = S[0]
     for a, r in zip((rec_x, rec_u, rec_r, rec_aux), rec):

@@ -15,12 +15,12 @@ import math
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit_alloc, jit_inline, uidx
+from .._jit import jit_alloc, jit_inline
+from ..group import at, store_rows
 from ..models.dynamics import (NACTION, actuator_wrench, actuators_frozen,
-                               one_vehicle_group, rigid_body_derivative, store_rows,
-                               tilt_sincos, tilt_sincos_fixup)
+                               one_vehicle_group, rigid_body_derivative, tilt_sincos,
+                               tilt_sincos_fixup)
 
-W = L.LANES
 
 
 @jit_inline
@@ -41,7 +41,7 @@ def _stage_state(G: np.ndarray, nl: int, x: int, k: int, h: float, tmp: int,
     # tmp = x + h k on slots 0:n
     for i in range(n):
         for l in range(nl):
-            G[uidx((tmp + i) * W + l)] = G[uidx((x + i) * W + l)] + h * G[uidx((k + i) * W + l)]
+            G[at(tmp + i, l)] = G[at(x + i, l)] + h * G[at(k + i, l)]
 
 
 @jit_inline
@@ -79,18 +79,18 @@ def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int
         rigid_body_derivative(G, l, tmp, p, w, k4, small_angle_possible)
     for i in range(n):
         for l in range(nl):
-            G[uidx((x + i) * W + l)] += dt / 6.0 * (G[uidx((k1 + i) * W + l)] + 2.0 * G[uidx((k2 + i) * W + l)]
-                                              + 2.0 * G[uidx((k3 + i) * W + l)]
-                                              + G[uidx((k4 + i) * W + l)])
+            G[at(x + i, l)] += dt / 6.0 * (G[at(k1 + i, l)] + 2.0 * G[at(k2 + i, l)]
+                                              + 2.0 * G[at(k3 + i, l)]
+                                              + G[at(k4 + i, l)])
     for l in range(nl):
-        qw, qx = G[uidx((x + L.QW) * W + l)], G[uidx((x + L.QX) * W + l)]
-        qy, qz = G[uidx((x + L.QY) * W + l)], G[uidx((x + L.QZ) * W + l)]
+        qw, qx = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
+        qy, qz = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
         nrm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         nrm = nrm if nrm > 0.0 else 1.0
-        G[uidx((x + L.QW) * W + l)] = qw / nrm
-        G[uidx((x + L.QX) * W + l)] = qx / nrm
-        G[uidx((x + L.QY) * W + l)] = qy / nrm
-        G[uidx((x + L.QZ) * W + l)] = qz / nrm
+        G[at(x + L.QW, l)] = qw / nrm
+        G[at(x + L.QX, l)] = qx / nrm
+        G[at(x + L.QY, l)] = qy / nrm
+        G[at(x + L.QZ, l)] = qz / nrm
 
 
 @jit_inline
@@ -100,7 +100,7 @@ def group_flags(G: np.ndarray, nl: int, p: int) -> tuple[bool, bool]:
     small = False
     for l in range(nl):
         frozen = frozen and actuators_frozen(G, l, p)
-        small = small or G[uidx((p + L.P_SMALL_ANGLE) * W + l)] != 0.0
+        small = small or G[at(p + L.P_SMALL_ANGLE, l)] != 0.0
     return frozen, small
 
 

@@ -17,59 +17,9 @@ from .. import layout as L
 from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
-from .closed_loop import (CONTROLLER_KINDS, NSUM, S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES,
-                          run_batch)
-from .simulate import _STATUS_CODES, Status, limits_vector
-
-
-@dataclass
-class BatchResult:
-    """Outcome of a batch.
-
-    Attributes:
-        final_state: ``(B, NX)`` state of each vehicle at its last step.
-        status: ``(B,)`` :class:`Status` codes (0 ok; see ``closed_loop.STATUS_*``).
-        steps: ``(B,)`` plant steps each vehicle took.
-        summary: ``(B, NSUM)`` running summary, sampled at every controller update.
-        t: sample times, s, when recorded; ``x``, ``u``, ``r``, ``aux``: ``(B, n, ...)``
-            recordings or ``None`` with ``record="summary"``.
-        n_recorded: ``(B,)`` samples recorded per vehicle (fewer after a failure).
-    """
-
-    final_state: np.ndarray
-    status: np.ndarray
-    steps: np.ndarray
-    summary: np.ndarray
-    t: np.ndarray | None = None
-    x: np.ndarray | None = None
-    u: np.ndarray | None = None
-    r: np.ndarray | None = None
-    aux: np.ndarray | None = None
-    n_recorded: np.ndarray | None = None
-
-    @property
-    def ok(self) -> np.ndarray:
-        """``(B,)`` True where the run completed."""
-        return self.status == 0
-
-    def statuses(self) -> list[Status]:
-        """Status of each vehicle."""
-        return [_STATUS_CODES[int(s)] for s in self.status]
-
-    @property
-    def position_rmse(self) -> np.ndarray:
-        """``(B,)`` RMS position error over the whole run, m."""
-        return np.sqrt(self.summary[:, S_POS_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
-
-    @property
-    def position_error_max(self) -> np.ndarray:
-        """``(B,)`` largest position error, m."""
-        return self.summary[:, S_POS_MAX]
-
-    @property
-    def attitude_rmse(self) -> np.ndarray:
-        """``(B,)`` RMS attitude error angle, rad."""
-        return np.sqrt(self.summary[:, S_ATT_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+from .closed_loop import CONTROLLER_KINDS, NSUM, run_batch
+from .results import BatchResult
+from .simulate import limits_vector
 
 
 def _rows(a: np.ndarray | None, default: np.ndarray, n: int, width: int,

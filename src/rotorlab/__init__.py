@@ -1,26 +1,47 @@
 """rotorlab: modelling, control and simulation of conventional and tilt-rotor quadrotors.
 
-World NED, body FRD, Euler ZYX, SI units (see the README's Conventions).
+World NED, body FRD, Euler ZYX, SI units (``docs/conventions.md``).
+
+    >>> import rotorlab as rl
+    >>> res = rl.simulate(rl.load_preset("paper2"), rl.LQRConfig(),
+    ...                   rl.Setpoint(position=(1.0, 0.0, -2.0)), duration=3.0)
+    >>> res.status
+    <Status.OK: 'the run completed'>
 """
 
 from __future__ import annotations
 
+from .control import CONTROLLERS, ControllerSpec, register_controller
+from .control.external import External
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
+from .control.open_loop import OpenLoop
 from .control.smc import SMCConfig, SMCGains
+from .disturbances import (DISTURBANCES, DisturbanceSpec, ScheduledWrench,
+                           pack_disturbances, register_disturbance)
 from .errors import ConfigError
 from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_effectiveness,
                        wrench_matrix)
-from .params import ModelOptions, VehicleParams, load_preset, pack
-from .scenarios.scenario import Scenario, builtin_names, load_scenario
+from .params import ModelOptions, MotorParams, VehicleParams, load_preset, pack
+from .references import (REFERENCES, AttitudeSquare, Circle, Helix, ReferenceSpec, Setpoint,
+                         register_reference)
+from .scenarios.objects import Initial, Limits, Metrics, Output, Scenario
+from .scenarios.scenario import builtin_names, load_scenario
 from .sim.batch import BatchResult, perturbed_params, random_targets, simulate_batch
-from .sim.simulate import SimResult, Status, simulate
+from .sim.external import Actuators, Observation, Wrench
+from .sim.results import SimResult, Status
+from .sim.simulate import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "BatchResult", "ConfigError", "LQRConfig", "ModelOptions", "RotorGeometry", "SMCConfig",
-    "SMCGains", "Scenario", "SimResult", "Status", "VehicleParams", "builtin_names",
-    "closed_loop_poles", "conventional_mixer", "load_preset", "load_scenario", "lqr_gain",
-    "pack", "paper1_mixer", "perturbed_params", "random_targets", "simulate",
-    "simulate_batch", "tilt_effectiveness", "wrench_matrix",
+    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
+    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
+    "LQRConfig", "Limits", "Metrics", "ModelOptions", "MotorParams", "Observation",
+    "OpenLoop", "Output", "REFERENCES", "ReferenceSpec", "RotorGeometry", "SMCConfig",
+    "SMCGains", "Scenario", "ScheduledWrench", "Setpoint", "SimResult", "Status",
+    "VehicleParams", "Wrench", "builtin_names", "closed_loop_poles", "conventional_mixer",
+    "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
+    "perturbed_params", "random_targets", "register_controller", "register_disturbance",
+    "register_reference", "simulate", "simulate_batch", "tilt_effectiveness",
+    "wrench_matrix",
 ]

@@ -2,6 +2,11 @@
 
 Element ``k`` of the vector whose rows start at row ``v``, for the vehicle in lane ``l``, is
 ``G[at(v + k, l)]``; copying a whole vector in or out is ``load_rows`` / ``store_rows``.
+
+``GROUP`` declares the rows of the closed loop's group array, one region per vector of
+each vehicle and the step's scratch; the ``G_*`` integers are their first rows (numba
+reads them as compile-time constants, which the lane loops need to vectorise). Control
+laws, references and disturbances read and write their vehicle's vectors at these rows.
 """
 
 from __future__ import annotations
@@ -12,6 +17,43 @@ from . import layout as L
 from ._jit import jit_inline
 
 W = L.LANES
+
+NACTION = 9
+"""Length of the rotors' action ``w`` (``models.dynamics.actuator_wrench``): body force,
+moment without the body-rate part of the gyroscopic term, and the rotors' angular
+momentum."""
+
+GROUP = L.Layout("group")
+G_X = GROUP.add("state", L.NX)
+G_U = GROUP.add("command", L.NU, doc="command held over the control period")
+G_P = GROUP.add("params", L.NP)
+G_C = GROUP.add("controller", L.NC, doc="controller parameters")
+G_CS = GROUP.add("controller_state", L.NCS, doc="integrators and filters, zero at start")
+G_CIN = GROUP.add("controller_input", L.NCIN,
+                  doc="what a controller outside the kernel asks: commands or a wrench")
+G_RP = GROUP.add("reference_params", L.NRP)
+G_R = GROUP.add("reference", L.NR, doc="reference at the last evaluation")
+G_AUX = GROUP.add("aux", L.NAUX, doc="controller diagnostics")
+G_CFLAGS = GROUP.add("control_flags", doc="allocation flags of the last update")
+G_DP = GROUP.add("disturbance_params", L.NDP)
+G_DS = GROUP.add("disturbance_state", L.NDS)
+G_EXT = GROUP.add("external_wrench", L.NEXT, doc="held over the plant step")
+G_K1 = GROUP.add("rk4_k1", L.NX)
+G_K2 = GROUP.add("rk4_k2", L.NX)
+G_K3 = GROUP.add("rk4_k3", L.NX)
+G_K4 = GROUP.add("rk4_k4", L.NX)
+G_T = GROUP.add("rk4_stage_state", L.NX)
+G_TRIG = GROUP.add("tilt_trig", 2 * L.NROTORS, doc="sines, then cosines of the tilts")
+G_W = GROUP.add("rotor_action", NACTION)
+G_SUM = GROUP.add("summary", L.NSUM)
+G_CACHE = GROUP.add("summary_cache", 7,
+                    doc="last reference attitude and its quaternion (qw = 0: none)")
+G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
+G_OBS = GROUP.add("observation", 6, doc="Euler angles and Euler rates for observers")
+G_CHK = GROUP.add("check", doc="status code of the last check")
+G_LIVE = GROUP.add("live", doc="1 while the lane's vehicle flies, 0 once retired")
+G_STATUS = GROUP.add("status", doc="the vehicle's status code at this step")
+G_ROWS = GROUP.size
 
 
 @jit_inline
@@ -37,3 +79,12 @@ def store_rows(G: np.ndarray, l: int, row: int, v: np.ndarray) -> None:
     """Copy lane ``l`` of the rows starting at ``row`` into vector ``v``."""
     for k in range(v.shape[0]):
         v[k] = G[at(row + k, l)]
+
+
+def rows_view(Gs: np.ndarray, region: str) -> np.ndarray:
+    """``(vehicles_in_groups, size)`` view... of region ``region`` of group arrays ``Gs``
+    (shape ``(n_groups, G_ROWS * LANES)``) as ``(n_groups * LANES, size)`` (a copy; the
+    lanes past the last vehicle come too)."""
+    r = GROUP[region]
+    g = Gs.reshape(Gs.shape[0], G_ROWS, W)[:, r.start:r.stop, :]
+    return np.ascontiguousarray(g.transpose(0, 2, 1)).reshape(-1, r.size)

@@ -1,8 +1,12 @@
 """The one declaration of every packed vector the compiled kernels share.
 
-The kernels (numba) work on flat ``float64`` arrays; this module names each slot once so
-that Python code, kernels, files and plots agree. Every index below is a module-level
-integer, which numba treats as a compile-time constant.
+The kernels (numba) work on flat ``float64`` arrays. Every such vector is a :class:`Layout`:
+an ordered list of named, non-overlapping regions, each declared once here (or, for a
+plug-in's own slots, in the plug-in's module with the same mechanism). The module-level
+integers below are the regions' offsets, which numba treats as compile-time constants;
+Python code, kernels, files and plots all take their names and offsets from here, and
+``tests/test_layout.py`` checks that no two regions of a layout overlap and that each
+fits its vector.
 
 State vector ``x`` (length ``NX``), world frame NED, body frame FRD, SI units:
 
@@ -26,58 +30,167 @@ commands ``alpha_c`` (rad).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Region:
+    """One named run of slots ``[start, start + size)`` of a packed vector."""
+
+    name: str
+    start: int
+    size: int
+    unit: str = ""
+    doc: str = ""
+    names: tuple[str, ...] = ()
+
+    @property
+    def stop(self) -> int:
+        """One past the region's last slot."""
+        return self.start + self.size
+
+    @property
+    def slice(self) -> slice:
+        """The region as a slice of its vector."""
+        return slice(self.start, self.stop)
+
+
+class Layout:
+    """An ordered set of named regions of one packed ``float64`` vector.
+
+    ``add`` appends a region and returns its offset; ``capacity`` (when given) is the
+    vector's fixed length, which the regions must fit. A plug-in declares its own slots as
+    a ``Layout`` that starts where the shared part of its vector ends (``start``)."""
+
+    def __init__(self, name: str, *, start: int = 0, capacity: int | None = None) -> None:
+        self.name = name
+        self.start = start
+        self.capacity = capacity
+        self.regions: dict[str, Region] = {}
+        self._end = start
+
+    def add(self, name: str, size: int = 1, *, unit: str = "", doc: str = "",
+            names: tuple[str, ...] = ()) -> int:
+        """Append region ``name`` of ``size`` slots; returns its first slot."""
+        if name in self.regions:
+            raise ValueError(f"layout {self.name}: region {name!r} declared twice")
+        if size < 0:
+            raise ValueError(f"layout {self.name}: region {name!r} has negative size")
+        if names and len(names) != size:
+            raise ValueError(f"layout {self.name}: region {name!r} has {size} slots but "
+                             f"{len(names)} names")
+        r = Region(name, self._end, size, unit, doc, names)
+        if self.capacity is not None and r.stop > self.capacity:
+            raise ValueError(f"layout {self.name}: region {name!r} ends at {r.stop}, past "
+                             f"the vector's {self.capacity} slots")
+        self.regions[name] = r
+        self._end = r.stop
+        return r.start
+
+    @property
+    def size(self) -> int:
+        """Slots used, from 0 to the end of the last region."""
+        return self._end
+
+    def __getitem__(self, name: str) -> Region:
+        return self.regions[name]
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return iter(self.regions.values())
+
+    def slot_names(self) -> list[str]:
+        """A name for every slot from ``start`` to ``size`` (region names where a region
+        gives none: ``name[k]``)."""
+        out = []
+        for r in self:
+            out += list(r.names) if r.names else (
+                [r.name] if r.size == 1 else [f"{r.name}[{k}]" for k in range(r.size)])
+        return out
+
+
+NROTORS = 4
+"""Rotors (and tilt servos) of every vehicle: the kernels unroll their loops over them."""
+
+_R = NROTORS
+
 # --- state -----------------------------------------------------------------------------
-NX = 25
-PX, PY, PZ = 0, 1, 2
-VX, VY, VZ = 3, 4, 5
-QW, QX, QY, QZ = 6, 7, 8, 9
-WX, WY, WZ = 10, 11, 12
-ROTOR0 = 13
-TILT0 = 17
-TILT_RATE0 = 21
+STATE = Layout("state")
+PX = STATE.add("position", 3, unit="m", names=("x", "y", "z"),
+               doc="centre of mass, world NED")
+PY, PZ = PX + 1, PX + 2
+VX = STATE.add("velocity", 3, unit="m/s", names=("vx", "vy", "vz"), doc="world NED")
+VY, VZ = VX + 1, VX + 2
+QW = STATE.add("quaternion", 4, names=("qw", "qx", "qy", "qz"),
+               doc="unit quaternion [w, x, y, z], body to world")
+QX, QY, QZ = QW + 1, QW + 2, QW + 3
+WX = STATE.add("body_rates", 3, unit="rad/s", names=("p", "q", "r"),
+               doc="body FRD (Euler rates with the eq. 9 kinematics)")
+WY, WZ = WX + 1, WX + 2
+ROTOR0 = STATE.add("rotor_speed", _R, unit="rad/s",
+                   names=tuple(f"n{i + 1}" for i in range(_R)))
+TILT0 = STATE.add("tilt", _R, unit="rad", names=tuple(f"alpha{i + 1}" for i in range(_R)))
+TILT_RATE0 = STATE.add("tilt_rate", _R, unit="rad/s",
+                       names=tuple(f"alpha_dot{i + 1}" for i in range(_R)))
+NX = STATE.size
 RIGID_END = ROTOR0
 """Slots ``0:RIGID_END`` are the rigid body's (position, velocity, attitude, rates)."""
-
-STATE_NAMES: tuple[str, ...] = (
-    "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
-    "n1", "n2", "n3", "n4", "alpha1", "alpha2", "alpha3", "alpha4",
-    "alpha_dot1", "alpha_dot2", "alpha_dot3", "alpha_dot4",
-)
+STATE_NAMES: tuple[str, ...] = tuple(STATE.slot_names())
 
 # --- command ---------------------------------------------------------------------------
-NU = 8
-CMD_ROTOR0 = 0
-CMD_TILT0 = 4
-COMMAND_NAMES: tuple[str, ...] = (
-    "n1_cmd", "n2_cmd", "n3_cmd", "n4_cmd",
-    "alpha1_cmd", "alpha2_cmd", "alpha3_cmd", "alpha4_cmd",
-)
+COMMAND = Layout("command")
+CMD_ROTOR0 = COMMAND.add("rotor_speed_cmd", _R, unit="rad/s",
+                         names=tuple(f"n{i + 1}_cmd" for i in range(_R)))
+CMD_TILT0 = COMMAND.add("tilt_cmd", _R, unit="rad",
+                        names=tuple(f"alpha{i + 1}_cmd" for i in range(_R)))
+NU = COMMAND.size
+COMMAND_NAMES: tuple[str, ...] = tuple(COMMAND.slot_names())
 
-# --- vehicle and model parameters (packed by params.VehicleParams.pack) ------------------
-PARAM_NAMES: tuple[str, ...] = (
-    "mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "arm_length", "j_rotor", "j_tilt",
-    "arm_angle1", "arm_angle2", "arm_angle3", "arm_angle4",
-    "spin1", "spin2", "spin3", "spin4",
-    "rotor_speed_max", "tilt_max", "tilt_rate_max",
-    "motor_b", "motor_beta0", "motor_beta1", "motor_beta2", "motor_voltage_max",
-    "motor_speed_gain", "rotor_tau", "servo_tau", "servo_wn", "servo_zeta",
-    # model options (0/1 or an enumeration, stored as floats)
-    "opt_small_angle", "opt_rigid_coupling", "opt_gyroscopic", "opt_servo_reaction",
-    "opt_rotor_model", "opt_servo_model",
-    # derived by params.derive from the arm angles (the hot loop's trig, computed once)
-    "arm_cos1", "arm_cos2", "arm_cos3", "arm_cos4", "arm_sin1", "arm_sin2", "arm_sin3",
-    "arm_sin4",
-)
-NP = len(PARAM_NAMES)
-(P_MASS, P_G, P_IXX, P_IYY, P_IZZ, P_KF, P_KM, P_ARM, P_JR, P_JA,
- P_ARM_ANGLE0, _a2, _a3, _a4, P_SPIN0, _s2, _s3, _s4,
- P_NMAX, P_TILT_MAX, P_TILT_RATE_MAX,
- P_MB, P_MBETA0, P_MBETA1, P_MBETA2, P_VMAX, P_MKW, P_ROTOR_TAU, P_SERVO_TAU,
- P_SERVO_WN, P_SERVO_ZETA,
- P_SMALL_ANGLE, P_RIGID_COUPLING, P_GYRO, P_SERVO_REACTION,
- P_ROTOR_MODEL, P_SERVO_MODEL, P_ARM_COS0, _c2, _c3, _c4, P_ARM_SIN0, _n2, _n3, _n4) = range(NP)
+# --- body wrench (what a wrench-level controller asks of the allocation) ----------------
+WRENCH_NAMES: tuple[str, ...] = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+"""Body force (N) and moment (N m), FRD."""
+
+# --- vehicle and model parameters (packed by params.pack) ------------------------------
+PARAMS = Layout("params")
+P_MASS = PARAMS.add("mass", unit="kg")
+P_G = PARAMS.add("g", unit="m/s^2")
+P_IXX = PARAMS.add("ixx", unit="kg m^2")
+P_IYY = PARAMS.add("iyy", unit="kg m^2")
+P_IZZ = PARAMS.add("izz", unit="kg m^2")
+P_KF = PARAMS.add("k_f", unit="N/(rad/s)^2")
+P_KM = PARAMS.add("k_m", unit="N m/(rad/s)^2")
+P_ARM = PARAMS.add("arm_length", unit="m")
+P_JR = PARAMS.add("j_rotor", unit="kg m^2")
+P_JA = PARAMS.add("j_tilt", unit="kg m^2")
+P_ARM_ANGLE0 = PARAMS.add("arm_angle", _R, unit="rad",
+                          names=tuple(f"arm_angle{i + 1}" for i in range(_R)))
+P_SPIN0 = PARAMS.add("spin", _R, names=tuple(f"spin{i + 1}" for i in range(_R)))
+P_NMAX = PARAMS.add("rotor_speed_max", unit="rad/s")
+P_TILT_MAX = PARAMS.add("tilt_max", unit="rad")
+P_TILT_RATE_MAX = PARAMS.add("tilt_rate_max", unit="rad/s")
+P_MB = PARAMS.add("motor_b", unit="rad/s^2/V")
+P_MBETA0 = PARAMS.add("motor_beta0", unit="rad/s^2")
+P_MBETA1 = PARAMS.add("motor_beta1", unit="1/s")
+P_MBETA2 = PARAMS.add("motor_beta2", unit="1/rad")
+P_VMAX = PARAMS.add("motor_voltage_max", unit="V")
+P_MKW = PARAMS.add("motor_speed_gain", unit="V/(rad/s)")
+P_ROTOR_TAU = PARAMS.add("rotor_tau", unit="s")
+P_SERVO_TAU = PARAMS.add("servo_tau", unit="s")
+P_SERVO_WN = PARAMS.add("servo_wn", unit="rad/s")
+P_SERVO_ZETA = PARAMS.add("servo_zeta")
+# model options (0/1 or an enumeration, stored as floats)
+P_SMALL_ANGLE = PARAMS.add("opt_small_angle")
+P_RIGID_COUPLING = PARAMS.add("opt_rigid_coupling")
+P_GYRO = PARAMS.add("opt_gyroscopic")
+P_SERVO_REACTION = PARAMS.add("opt_servo_reaction")
+P_ROTOR_MODEL = PARAMS.add("opt_rotor_model")
+P_SERVO_MODEL = PARAMS.add("opt_servo_model")
+# derived by params.derive from the arm angles (the hot loop's trig, computed once)
+P_ARM_COS0 = PARAMS.add("arm_cos", _R, names=tuple(f"arm_cos{i + 1}" for i in range(_R)))
+P_ARM_SIN0 = PARAMS.add("arm_sin", _R, names=tuple(f"arm_sin{i + 1}" for i in range(_R)))
+NP = PARAMS.size
 DERIVED0 = P_ARM_COS0
 """Slots ``DERIVED0:NP`` are computed from the others by ``params.derive``."""
+PARAM_NAMES: tuple[str, ...] = tuple(PARAMS.slot_names())
 
 # enumerations of the actuator models
 ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2
@@ -87,18 +200,85 @@ ROTOR_MODELS = {"ideal": ROTOR_IDEAL, "first_order": ROTOR_FIRST_ORDER,
 SERVO_MODELS = {"ideal": SERVO_IDEAL, "first_order": SERVO_FIRST_ORDER,
                 "second_order": SERVO_SECOND_ORDER}
 
-# --- reference vector r (length NR), world NED / Euler ZYX ------------------------------
-NR = 18
-R_POS0, R_VEL0, R_ACC0 = 0, 3, 6
-R_ATT0, R_ATT_RATE0, R_ATT_ACC0 = 9, 12, 15
-REFERENCE_NAMES: tuple[str, ...] = (
-    "x_ref", "y_ref", "z_ref", "vx_ref", "vy_ref", "vz_ref", "ax_ref", "ay_ref", "az_ref",
-    "phi_ref", "theta_ref", "psi_ref", "phi_dot_ref", "theta_dot_ref", "psi_dot_ref",
-    "phi_ddot_ref", "theta_ddot_ref", "psi_ddot_ref",
-)
+# --- reference r (length NR), world NED / Euler ZYX, what a reference plug-in writes -----
+REFERENCE = Layout("reference")
+R_POS0 = REFERENCE.add("position_ref", 3, unit="m", names=("x_ref", "y_ref", "z_ref"))
+R_VEL0 = REFERENCE.add("velocity_ref", 3, unit="m/s", names=("vx_ref", "vy_ref", "vz_ref"))
+R_ACC0 = REFERENCE.add("acceleration_ref", 3, unit="m/s^2",
+                       names=("ax_ref", "ay_ref", "az_ref"))
+R_ATT0 = REFERENCE.add("euler_ref", 3, unit="rad",
+                       names=("phi_ref", "theta_ref", "psi_ref"))
+R_ATT_RATE0 = REFERENCE.add("euler_rate_ref", 3, unit="rad/s",
+                            names=("phi_dot_ref", "theta_dot_ref", "psi_dot_ref"))
+R_ATT_ACC0 = REFERENCE.add("euler_acc_ref", 3, unit="rad/s^2",
+                           names=("phi_ddot_ref", "theta_ddot_ref", "psi_ddot_ref"))
+NR = REFERENCE.size
+REFERENCE_NAMES: tuple[str, ...] = tuple(REFERENCE.slot_names())
+
+# --- reference parameters Rp (length NRP): a shared base pose, then the kind's own slots --
+NRP = 12
+REF_PARAMS = Layout("reference_params", capacity=NRP)
+RP_POS0 = REF_PARAMS.add("position", 3, unit="m", doc="base position, world NED")
+RP_ATT0 = REF_PARAMS.add("attitude", 3, unit="rad", doc="base attitude, Euler ZYX")
+RP_T_START = REF_PARAMS.add("t_start", unit="s", doc="when the motion starts")
+RP_OWN0 = REF_PARAMS.size
+"""First slot of a reference kind's own parameters (its ``Layout`` starts here)."""
+
+# --- controller vector C (length NC): the controller's model of the vehicle, then the
+# controller's own slots (each controller plug-in declares them from CM_OWN0) -------------
+NC = 96
+CONTROLLER = Layout("controller_common", capacity=NC)
+CM_MASS = CONTROLLER.add("mass", unit="kg")
+CM_G = CONTROLLER.add("g", unit="m/s^2")
+CM_IXX = CONTROLLER.add("ixx", unit="kg m^2")
+CM_IYY = CONTROLLER.add("iyy", unit="kg m^2")
+CM_IZZ = CONTROLLER.add("izz", unit="kg m^2")
+CM_NMAX = CONTROLLER.add("rotor_speed_max", unit="rad/s")
+CM_TILT_MAX = CONTROLLER.add("tilt_max", unit="rad")
+CM_OWN0 = CONTROLLER.size
+"""First slot of a controller's own parameters."""
+
+NCS = 16
+"""Controller state per vehicle (integrators, filters), zero at the start of a run."""
+NCIN = NU
+"""Inputs a controller outside the kernel writes per vehicle (commands or a body wrench)."""
 
 # --- controller diagnostics written beside each command ---------------------------------
 NAUX = 8
+
+# --- disturbances: parameters (NDP) and state (NDS) per vehicle; each disturbance
+# kind owns a run of slots in both, assigned in registration order ------------------------
+NDP = 48
+NDS = 16
+EXTERNAL = Layout("external_wrench")
+EXT_FORCE_WORLD0 = EXTERNAL.add("force_world", 3, unit="N", doc="world NED")
+EXT_FORCE_BODY0 = EXTERNAL.add("force_body", 3, unit="N", doc="body FRD")
+EXT_MOMENT_BODY0 = EXTERNAL.add("moment_body", 3, unit="N m", doc="body FRD")
+NEXT = EXTERNAL.size
+"""The disturbances' wrench on the body, evaluated at the start of each plant step and held
+over it (as the command is): world-frame force, body-frame force and body-frame moment."""
+EXT_NONE = -0.0
+"""What an external wrench slot holds with no disturbance: adding -0.0 leaves every
+number, signed zeros included, exactly as it is, so a run without disturbances is
+bit-identical to the plant without the term."""
+
+# --- what the run keeps of each vehicle ---------------------------------------------------
+SUMMARY = Layout("summary")
+S_POS_SQ = SUMMARY.add("position_error_sq_sum", unit="m^2")
+S_POS_MAX = SUMMARY.add("position_error_max", unit="m")
+S_ATT_SQ = SUMMARY.add("attitude_error_sq_sum", unit="rad^2")
+S_ATT_MAX = SUMMARY.add("attitude_error_max", unit="rad")
+S_ROTOR_MAX = SUMMARY.add("rotor_speed_max", unit="rad/s")
+S_TILT_MAX = SUMMARY.add("tilt_max", unit="rad")
+S_SAMPLES = SUMMARY.add("samples")
+S_FLAGS = SUMMARY.add("allocation_flags", doc="bitwise OR of every update's flags")
+NSUM = SUMMARY.size
+
+LIMITS = Layout("limits")
+LIM_FLIP_COS = LIMITS.add("flip_cos", doc="cosine of the flip limit")
+LIM_OVERSPEED_FAILS = LIMITS.add("overspeed_fails", doc="1: a clipped rotor command fails")
+LIM_SUMMARY_EVERY = LIMITS.add("summary_every", doc="plant steps between summary samples")
+NLIM = LIMITS.size
 
 # --- groups of vehicles in the compiled kernels -----------------------------------------
 LANES = 64
@@ -107,5 +287,9 @@ rows of one flat ``float64`` array ``G`` of ``rows * LANES`` entries: element ``
 vector whose rows start at row ``v`` is ``G[(v + k) * LANES + l]`` for the vehicle in lane
 ``l``. A loop over the lanes then reads consecutive memory in every row, which LLVM turns
 into SIMD instructions (several vehicles per instruction); a lone vehicle is a group of one
-lane, through the same code. The row bases are compile-time constants at every call site;
-``rotorlab.group`` holds the indexing."""
+lane, through the same code. The rows are declared in ``rotorlab.group``."""
+
+ALL_LAYOUTS: tuple[Layout, ...] = (STATE, COMMAND, PARAMS, REFERENCE, REF_PARAMS,
+                                   CONTROLLER, EXTERNAL, SUMMARY, LIMITS)
+"""The shared layouts (plug-ins' own slots and the group rows are declared beside their
+code); ``tests/test_layout.py`` checks every one."""

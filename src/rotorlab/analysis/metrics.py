@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import layout as L
 from ..control.allocation import FLAG_NAMES
-from ..sim.closed_loop import S_FLAGS
+from ..layout import S_FLAGS
 
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 

@@ -55,16 +55,25 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
     always finite.
     """
     G = _one_lane(np.ascontiguousarray(A_pinv).ravel())
-    flags = tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], G, 0, 0, nmax, amax, 48)
-    store_rows(G, 0, 48, u)
+    flags = tilt_commands(w[0], w[1], w[2], w[3], w[4], w[5], G, 0, _MATRIX, nmax, amax,
+                          _COMMAND)
+    store_rows(G, 0, _COMMAND, u)
     return flags
+
+
+# a lone vehicle's allocation in a group of one lane: the matrix (A^+ or the inverse mixer,
+# row-major), then the command
+_ONE = L.Layout("one_allocation")
+_MATRIX = _ONE.add("matrix", 8 * 6)
+_COMMAND = _ONE.add("command", L.NU)
+_ONE_ROWS = _ONE.size
 
 
 @jit_alloc
 def _one_lane(M: np.ndarray) -> np.ndarray:
-    # a group of one lane (layout.LANES) holding matrix M, then a command vector
-    G = np.zeros((M.shape[0] + L.NU) * W)
-    load_rows(G, 0, 0, M)
+    # a group of one lane (layout.LANES) holding matrix M (at most 48 entries) at _MATRIX
+    G = np.zeros(_ONE_ROWS * W)
+    load_rows(G, 0, _MATRIX, M)
     return G
 
 
@@ -116,8 +125,8 @@ def mix_conventional(thrust: float, mx: float, my: float, mz: float, M_inv: np.n
     """Rotor speeds (at most ``nmax``, rad/s) for total thrust (N) and FRD moments (N m),
     tilts zero; ``M_inv`` is the 4x4 inverse mixer. Returns flags."""
     G = _one_lane(np.ascontiguousarray(M_inv).ravel())
-    flags = rotor_commands(thrust, mx, my, mz, G, 0, 0, nmax, 16)
-    store_rows(G, 0, 16, u)
+    flags = rotor_commands(thrust, mx, my, mz, G, 0, _MATRIX, nmax, _COMMAND)
+    store_rows(G, 0, _COMMAND, u)
     return flags
 
 

@@ -4,18 +4,15 @@ closed-loop poles and the vehicle parameters (``rotorlab design``)."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
 from .. import layout as L
 from ..frames import euler_to_rotation
-from ..geometry import conventional_mixer, wrench_matrix
+from ..geometry import wrench_matrix
 from ..params import vehicle_to_dict
 from .allocation import FLAG_NAMES, allocate_tilt, allocation_pinv
-from .lqr import LQRConfig, closed_loop_poles
-from .smc import SMCConfig
 
 
 def hover_trim(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
@@ -40,35 +37,21 @@ def design_report(scenario: Any) -> dict[str, Any]:
     """The design of a scenario as a JSON-ready dict (see ``rotorlab design --json``).
 
     ``allocation_matrix``: 6x8, rows body Fx, Fy, Fz, Mx, My, Mz (FRD), columns
-    N_l1, N_v1, ..., N_l4, N_v4. ``lqr_gains``: ``position`` and ``attitude`` 3x6, state
-    order per axis [error, error rate]. ``closed_loop_poles``: ``[re, im]`` pairs, 1/s.
+    N_l1, N_v1, ..., N_l4, N_v4. The controller's own part comes from its plug-in's
+    ``design`` (LQR: ``lqr_gains`` ``position`` and ``attitude`` 3x6, state order per axis
+    [error, error rate]). ``closed_loop_poles``: ``[re, im]`` pairs, 1/s.
     """
     sc = scenario
     P = sc.params
     v = sc.vehicle
     out: dict[str, Any] = {"scenario": sc.name, "controller": sc.controller_kind,
-                           "allocation_matrix": wrench_matrix(P).tolist()}
-    ctrl = sc.controller
-    if isinstance(ctrl, LQRConfig):
-        Kp, Kt = ctrl.gains(v.mass, v.ixx, v.iyy, v.izz)
-        out["lqr_gains"] = {"position": Kp.tolist(), "attitude": Kt.tolist()}
-        poles = closed_loop_poles(ctrl, v.mass, v.ixx, v.iyy, v.izz)
-        out["closed_loop_poles"] = {k: _complex_list(p) for k, p in poles.items()}
-        out["weights"] = {"q_position": list(ctrl.q_position), "r_position":
-                          list(ctrl.r_position), "q_attitude": list(ctrl.q_attitude),
-                          "r_attitude": list(ctrl.r_attitude), "feedforward": ctrl.feedforward}
-    else:
-        assert isinstance(ctrl, SMCConfig)
-        out["lqr_gains"] = None
-        out["smc"] = {"mode": ctrl.mode, "boundary_layer": ctrl.boundary_layer,
-                      "max_tilt_deg": math.degrees(ctrl.max_tilt),
-                      **{g: asdict(getattr(ctrl, g)) for g in ("attitude", "altitude", "xy")}}
-        out["mixer"] = conventional_mixer(P).tolist()
-        # sliding dynamics on S = 0: de/dt = -alpha e; reaching: dS/dt = -k S
-        out["closed_loop_poles"] = {
-            g: _complex_list(np.array([-getattr(ctrl, g).alpha, -getattr(ctrl, g).k],
-                                      dtype=complex)) for g in ("attitude", "altitude", "xy")}
-    att = sc.reference[3:6]
+                           "allocation_matrix": wrench_matrix(P).tolist(), "lqr_gains": None}
+    spec = sc.controller_spec
+    own = spec.design(sc.controller, sc) if spec.design is not None else {}
+    poles = own.pop("closed_loop_poles", {})
+    out.update(own)
+    out["closed_loop_poles"] = {k: _complex_list(np.asarray(p)) for k, p in poles.items()}
+    att = sc.reference_params[L.RP_ATT0:L.RP_ATT0 + 3]
     out["hover"] = hover_trim(P)
     out["hover_at_reference_attitude"] = hover_trim(P, *att)
     params = vehicle_to_dict(v)

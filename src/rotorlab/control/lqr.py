@@ -18,20 +18,28 @@ Law (``lqr_control``), NED / FRD:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline
-from ..group import at
+from ..group import G_AUX, G_C, G_CFLAGS, G_P, G_R, G_U, G_X, at
 from ..frames import world_to_body, wrap_angle
+from ..layout import CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX
 from ..models.dynamics import attitude_state
-from .allocation import allocation_pinv, tilt_commands
-from .common import (CM_G, CM_IXX, CM_MASS, CM_NMAX, CM_TILT_MAX, OL_AUX, OL_C, OL_P, OL_R,
-                     OL_U, OL_X, new_vector, one_lane, unload_command)
+from .allocation import FLAG_NAMES, allocation_pinv, tilt_commands
+from .base import ControllerSpec, new_vector, one_lane, register_controller, unload_command
 
-C_KPOS, C_KATT, C_APINV, C_FF = 0, 18, 36, 84
+SLOTS = L.Layout("lqr", start=L.CM_OWN0, capacity=L.NC)
+C_KPOS = SLOTS.add("k_position", 18, doc="K_p, 3x6 row-major")
+C_KATT = SLOTS.add("k_attitude", 18, doc="K_T, 3x6 row-major")
+C_APINV = SLOTS.add("allocation_pinv", 48, doc="A^+, 8x6 row-major")
+C_FF = SLOTS.add("feedforward", doc="1: add the reference's accelerations")
+AUX_NAMES = ("Fx_cmd", "Fy_cmd", "Fz_cmd", "Mx_cmd", "My_cmd", "Mz_cmd", "alloc_flags",
+             "unused")
+"""Diagnostics: the body wrench demanded (FRD, N and N m) and the allocation flags."""
 
 PAPER_Q_POS = (81.7, 12.4, 81.7, 12.4, 81.7, 12.4)
 PAPER_Q_ATT = (15.0, 2.8, 15.0, 2.8, 15.0, 2.8)
@@ -92,9 +100,9 @@ class LQRConfig:
         """Controller vector designed for vehicle parameters ``P``."""
         Kp, Kt = self.gains(P[L.P_MASS], P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ])
         C = new_vector(P)
-        C[C_KPOS:C_KPOS + 18] = Kp.ravel()
-        C[C_KATT:C_KATT + 18] = Kt.ravel()
-        C[C_APINV:C_APINV + 48] = allocation_pinv(P).ravel()
+        C[SLOTS["k_position"].slice] = Kp.ravel()
+        C[SLOTS["k_attitude"].slice] = Kt.ravel()
+        C[SLOTS["allocation_pinv"].slice] = allocation_pinv(P).ravel()
         C[C_FF] = float(self.feedforward)
         return C
 
@@ -170,11 +178,53 @@ def lqr_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int,
     G[at(aux + 7, l)] = 0.0
 
 
+@jit_inline
+def lqr_group(G: np.ndarray, nl: int) -> None:
+    """The LQR law for lanes ``0:nl`` of a group array (``rotorlab.group``)."""
+    for l in range(nl):
+        lqr_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX)
+        G[at(G_CFLAGS, l)] = G[at(G_AUX + 6, l)]
+
+
 @jit_alloc
 def lqr_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
                 aux: np.ndarray) -> None:
     """``lqr_law`` for one vehicle's 1-D state ``x``, reference ``r``, parameters ``P`` and
     controller vector ``C``: writes command ``u`` and diagnostics ``aux``."""
     G = one_lane(x, r, P, C)
-    lqr_law(G, 0, OL_X, OL_R, OL_P, OL_C, OL_U, OL_AUX)
+    lqr_group(G, 1)
     unload_command(G, u, aux)
+
+
+def _design(config: LQRConfig, scenario: Any) -> dict[str, Any]:
+    v = scenario.vehicle
+    Kp, Kt = config.gains(v.mass, v.ixx, v.iyy, v.izz)
+    poles = closed_loop_poles(config, v.mass, v.ixx, v.iyy, v.izz)
+    return {"lqr_gains": {"position": Kp.tolist(), "attitude": Kt.tolist()},
+            "closed_loop_poles": {k: p for k, p in poles.items()},
+            "weights": {"q_position": list(config.q_position),
+                        "r_position": list(config.r_position),
+                        "q_attitude": list(config.q_attitude),
+                        "r_attitude": list(config.r_attitude),
+                        "feedforward": config.feedforward}}
+
+
+def _check(config: LQRConfig, vehicle: Any) -> None:
+    from ..errors import ConfigError
+
+    for loop, plant, q, r in (
+            ("position", position_model(vehicle.mass), config.q_position, config.r_position),
+            ("attitude", attitude_model(vehicle.ixx, vehicle.iyy, vehicle.izz),
+             config.q_attitude, config.r_attitude)):
+        try:
+            lqr_gain(*plant, np.diag(q), np.diag(r))
+        except (ValueError, np.linalg.LinAlgError) as e:
+            raise ConfigError("LQRConfig", f"q_{loop}/r_{loop}", "these LQR weights have no "
+                              f"stabilising solution ({str(e).splitlines()[0]})") from None
+
+
+SPEC = register_controller(ControllerSpec(
+    name="lqr", module=__name__, config=LQRConfig, vehicles=("tilt_rotor",), law=lqr_group,
+    pack=lambda config, P: config.pack(P), slots=SLOTS, aux_names=AUX_NAMES,
+    description="LQR after nonlinear separation, pseudo-inverse allocation (paper 2)",
+    design=_design, flags_names=FLAG_NAMES, check=_check))

@@ -31,23 +31,32 @@ Rotor speeds follow from the inverse of the geometry's mixer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline
-from ..group import at
+from ..group import G_AUX, G_C, G_CFLAGS, G_P, G_R, G_SCRATCH, G_U, G_X, at
 from ..elementary import atan2
 from ..frames import wrap_angle
+from ..layout import CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX
 from ..models.dynamics import attitude_state
-from .allocation import mixer_inverse, rotor_commands
-from .common import (CM_G, CM_IXX, CM_IYY, CM_IZZ, CM_MASS, CM_NMAX, OL_AUX, OL_C, OL_P, OL_R,
-                     OL_U, OL_X, OL_YAW, new_vector, one_lane, unload_command)
+from .allocation import FLAG_NAMES, mixer_inverse, rotor_commands
+from .base import ControllerSpec, new_vector, one_lane, register_controller, unload_command
 
-# controller parameter vector (shared length NC with every controller)
-C_MODE, C_ATT, C_ALT, C_XY, C_EPS, C_MAX_TILT, C_MINV = 0, 1, 4, 7, 10, 11, 12
+SLOTS = L.Layout("smc", start=L.CM_OWN0, capacity=L.NC)
+C_MODE = SLOTS.add("mode", doc="MODE_ATTITUDE or MODE_POSITION")
+C_ATT = SLOTS.add("attitude_gains", 3, doc="k, q, alpha of roll, pitch, yaw")
+C_ALT = SLOTS.add("altitude_gains", 3, doc="k, q, alpha of z")
+C_XY = SLOTS.add("xy_gains", 3, doc="k, q, alpha of x and y")
+C_EPS = SLOTS.add("boundary_layer")
+C_MAX_TILT = SLOTS.add("max_tilt", unit="rad")
+C_MINV = SLOTS.add("mixer_inverse", 16, doc="4x4 row-major")
 MODE_ATTITUDE, MODE_POSITION = 0, 1
+AUX_NAMES = ("S_phi", "S_theta", "S_psi", "S_x", "S_y", "S_z", "lyapunov_V", "alloc_flags")
+"""Diagnostics: the sliding surfaces, the Lyapunov function (eq. 21, 25), the flags."""
 SMC_MODES = {"attitude": MODE_ATTITUDE, "position": MODE_POSITION}
 
 
@@ -76,7 +85,7 @@ class SMCConfig:
     altitude: SMCGains = SMCGains(5.0, 1.0, 3.0)
     xy: SMCGains = SMCGains(1.0, 0.1, 0.5)
     boundary_layer: float = 0.0
-    max_tilt: float = math.radians(30.0)
+    max_tilt: float = field(default=math.radians(30.0), metadata={"deg": True})
 
     def pack(self, P: np.ndarray) -> np.ndarray:
         """Controller vector designed for vehicle parameters ``P``."""
@@ -86,7 +95,7 @@ class SMCConfig:
             C[off:off + 3] = (g.k, g.q, g.alpha)
         C[C_EPS] = self.boundary_layer
         C[C_MAX_TILT] = self.max_tilt
-        C[C_MINV:C_MINV + 16] = mixer_inverse(P).ravel()
+        C[SLOTS["mixer_inverse"].slice] = mixer_inverse(P).ravel()
         return C
 
 
@@ -194,12 +203,43 @@ def smc_law(G: np.ndarray, l: int, x: int, r: int, p: int, c: int, u: int, aux: 
     G[at(aux + 7, l)] = flags
 
 
+@jit_inline
+def smc_group(G: np.ndarray, nl: int) -> None:
+    """The SMC law for lanes ``0:nl`` of a group array (``rotorlab.group``)."""
+    for l in range(nl):
+        smc_prepare(G, l, G_R, G_SCRATCH)
+    for l in range(nl):
+        smc_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX, G_SCRATCH)
+        G[at(G_CFLAGS, l)] = G[at(G_AUX + 7, l)]
+
+
 @jit_alloc
 def smc_control(x: np.ndarray, r: np.ndarray, P: np.ndarray, C: np.ndarray, u: np.ndarray,
                 aux: np.ndarray) -> None:
     """``smc_law`` for one vehicle's 1-D state ``x``, reference ``r``, parameters ``P`` and
     controller vector ``C``: writes command ``u`` and diagnostics ``aux``."""
     G = one_lane(x, r, P, C)
-    smc_prepare(G, 0, OL_R, OL_YAW)
-    smc_law(G, 0, OL_X, OL_R, OL_P, OL_C, OL_U, OL_AUX, OL_YAW)
+    smc_group(G, 1)
     unload_command(G, u, aux)
+
+
+def _design(config: SMCConfig, scenario: Any) -> dict[str, Any]:
+    from ..geometry import conventional_mixer
+
+    # sliding dynamics on S = 0: de/dt = -alpha e; reaching: dS/dt = -k S
+    groups = ("attitude", "altitude", "xy")
+    return {"smc": {"mode": config.mode, "boundary_layer": config.boundary_layer,
+                    "max_tilt_deg": math.degrees(config.max_tilt),
+                    **{g: asdict(getattr(config, g)) for g in groups}},
+            "mixer": conventional_mixer(scenario.params).tolist(),
+            "closed_loop_poles": {g: np.array([-getattr(config, g).alpha,
+                                               -getattr(config, g).k], dtype=complex)
+                                  for g in groups}}
+
+
+SPEC = register_controller(ControllerSpec(
+    name="smc", module=__name__, config=SMCConfig, vehicles=("conventional", "tilt_rotor"),
+    law=smc_group, pack=lambda config, P: config.pack(P), slots=SLOTS, aux_names=AUX_NAMES,
+    description="backstepping sliding-mode control through the conventional mixer "
+                "(paper 1); flies a tilt-rotor with its tilts held at 0",
+    design=_design, flags_names=FLAG_NAMES))

@@ -50,15 +50,13 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline
-from ..group import at, load_rows, store_rows
+from ..group import NACTION, at, load_rows, store_rows
 from ..elementary import SINCOS_MAX, sincos
 from ..frames import (body_rates_from_euler_rates, body_to_world, quat_to_euler,
                       quat_to_euler_trig)
 from ..geometry import rotor_wrench
 
 W = L.LANES
-NACTION = 9
-"""Length of the rotors' action ``w`` (see ``actuator_wrench``)."""
 
 
 @jit_inline
@@ -211,12 +209,14 @@ def actuator_wrench(G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig:
 
 
 @jit_inline
-def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, d: int,
+def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, ext: int, d: int,
                           small_angle_possible: bool) -> None:
     """Position, velocity, attitude and rate slots of ``d`` under the rotors' action in rows
-    ``w`` (see ``actuator_wrench``). ``small_angle_possible``: a compile-time constant, False
-    when no vehicle of the group uses the papers' eq. 9 kinematics (their trig calls would
-    keep the lane loop from vectorising)."""
+    ``w`` (see ``actuator_wrench``) and the external wrench in rows ``ext``
+    (``layout.EXTERNAL``: world force, body force, body moment; ``-0.0`` where there is
+    none, which leaves every number as it is). ``small_angle_possible``: a compile-time
+    constant, False when no vehicle of the group uses the papers' eq. 9 kinematics (their
+    trig calls would keep the lane loop from vectorising)."""
     qw, qx = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
     qy, qz = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
     w0, w1, w2 = G[at(x + L.WX, l)], G[at(x + L.WY, l)], G[at(x + L.WZ, l)]
@@ -226,20 +226,23 @@ def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, d: int,
             phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
             bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
     m = G[at(p + L.P_MASS, l)]
-    ax, ay, az = body_to_world(qw, qx, qy, qz, G[at(w, l)], G[at(w + 1, l)],
-                               G[at(w + 2, l)])
+    fb, fw = ext + L.EXT_FORCE_BODY0, ext + L.EXT_FORCE_WORLD0
+    ax, ay, az = body_to_world(qw, qx, qy, qz, G[at(w, l)] + G[at(fb, l)],
+                               G[at(w + 1, l)] + G[at(fb + 1, l)],
+                               G[at(w + 2, l)] + G[at(fb + 2, l)])
     G[at(d + L.PX, l)] = G[at(x + L.VX, l)]
     G[at(d + L.PY, l)] = G[at(x + L.VY, l)]
     G[at(d + L.PZ, l)] = G[at(x + L.VZ, l)]
-    G[at(d + L.VX, l)] = ax / m
-    G[at(d + L.VY, l)] = ay / m
-    G[at(d + L.VZ, l)] = az / m + G[at(p + L.P_G, l)]
+    G[at(d + L.VX, l)] = (ax + G[at(fw, l)]) / m
+    G[at(d + L.VY, l)] = (ay + G[at(fw + 1, l)]) / m
+    G[at(d + L.VZ, l)] = (az + G[at(fw + 2, l)]) / m + G[at(p + L.P_G, l)]
     ixx, iyy = G[at(p + L.P_IXX, l)], G[at(p + L.P_IYY, l)]
     izz = G[at(p + L.P_IZZ, l)]
     h0, h1, h2 = G[at(w + 6, l)], G[at(w + 7, l)], G[at(w + 8, l)]
-    mx = G[at(w + 3, l)] + w1 * h2 - w2 * h1
-    my = G[at(w + 4, l)] + w2 * h0 - w0 * h2
-    mz = G[at(w + 5, l)] + w0 * h1 - w1 * h0
+    mb = ext + L.EXT_MOMENT_BODY0
+    mx = G[at(w + 3, l)] + G[at(mb, l)] + w1 * h2 - w2 * h1
+    my = G[at(w + 4, l)] + G[at(mb + 1, l)] + w2 * h0 - w0 * h2
+    mz = G[at(w + 5, l)] + G[at(mb + 2, l)] + w0 * h1 - w1 * h0
     if G[at(p + L.P_RIGID_COUPLING, l)] != 0.0:
         mx -= w1 * w2 * (izz - iyy)
         my -= w2 * w0 * (ixx - izz)
@@ -284,19 +287,30 @@ def attitude_state(G: np.ndarray, l: int, x: int, p: int) -> tuple[float, float,
 
 
 # --- one vehicle: 1-D arrays packed into a group of one lane -----------------------------
-_X, _U, _P, _D, _TRIG, _WR = 0, L.NX, L.NX + L.NU, L.NX + L.NU + L.NP, 2 * L.NX + L.NU + L.NP, \
-    2 * L.NX + L.NU + L.NP + 8
-_ROWS = _WR + NACTION
+ONE = L.Layout("one_vehicle")
+_X = ONE.add("state", L.NX)
+_U = ONE.add("command", L.NU)
+_P = ONE.add("params", L.NP)
+_EXT = ONE.add("external_wrench", L.NEXT)
+_D = ONE.add("derivative", L.NX)
+_TRIG = ONE.add("tilt_trig", 2 * L.NROTORS)
+_WR = ONE.add("rotor_action", NACTION)
+_ROWS = ONE.size
+"""Rows of a lone vehicle's group (``one_vehicle_group``); state, command, parameters and
+external wrench come first, in this order, for every one-vehicle entry point."""
 
 
 @jit_alloc
 def one_vehicle_group(x: np.ndarray, u: np.ndarray, P: np.ndarray, rows: int) -> np.ndarray:
     """A zeroed group array of ``rows`` rows holding one vehicle's state ``x``, command
-    ``u`` and parameters ``P`` in lane 0 at rows ``0``, ``NX`` and ``NX + NU``."""
+    ``u`` and parameters ``P`` in lane 0 at rows ``_X``, ``_U`` and ``_P``, and no external
+    wrench (``layout.EXT_NONE``) at rows ``_EXT``."""
     G = np.zeros(rows * W)
     load_rows(G, 0, _X, x)
     load_rows(G, 0, _U, u)
     load_rows(G, 0, _P, P)
+    for k in range(L.NEXT):
+        G[at(_EXT + k, 0)] = L.EXT_NONE
     return G
 
 
@@ -316,7 +330,7 @@ def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> N
     Time-invariant: the command carries all time dependence.
     """
     G = _one_vehicle(x, u, P)
-    rigid_body_derivative(G, 0, _X, _P, _WR, _D, True)
+    rigid_body_derivative(G, 0, _X, _P, _WR, _EXT, _D, True)
     store_rows(G, 0, _D, dx)
 
 
@@ -338,7 +352,7 @@ def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
 def attitude_of(x: np.ndarray, P: np.ndarray) -> tuple[float, float, float, float,
                                                                float, float]:
     """``attitude_state`` of one vehicle's state ``x`` and parameters ``P`` (1-D)."""
-    G = np.zeros((L.NX + L.NP) * W)
-    load_rows(G, 0, 0, x)
-    load_rows(G, 0, L.NX, P)
-    return attitude_state(G, 0, 0, L.NX)
+    G = np.zeros((L.NX + L.NU + L.NP) * W)
+    load_rows(G, 0, _X, x)
+    load_rows(G, 0, _P, P)
+    return attitude_state(G, 0, _X, _P)

@@ -11,98 +11,32 @@ ends in ``_deg``; everything else is SI.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import tomllib
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-import numpy as np
-
-from .. import layout as L
-from ..control.lqr import LQRConfig
-from ..control.smc import SMC_MODES, SMCConfig, SMCGains
+from .. import config as cfg
+from ..control.base import CONTROLLERS
+from ..disturbances.base import DISTURBANCES
 from ..errors import ConfigError
-from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, check_number,
-                      pack, preset_dict, read_toml, vehicle_from_dict)
-from ..references import NRP, REFERENCE_KINDS
+from ..params import (ModelOptions, VehicleParams, check_keys, preset_dict, read_toml,
+                      vehicle_from_dict, vehicle_to_dict)
+from ..references.base import REFERENCES
+from .objects import Initial, Limits, Metrics, Output, Scenario
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
-        "vehicle_overrides", "model", "controller", "reference", "initial", "limits",
-        "metrics", "output", "notes")
-_MODEL = ("variant", "rigid_coupling", "gyroscopic", "servo_reaction", "rotor_model",
-          "servo_model", "motor_speed_gain")
-_CTRL_SMC = ("type", "mode", "boundary_layer", "max_tilt_deg", "attitude", "altitude", "xy")
-_CTRL_LQR = ("type", "q_position", "r_position", "q_attitude", "r_attitude", "feedforward")
-_GAINS = ("k", "q", "alpha")
-_REF = ("type", "position", "attitude_deg", "t_start", "radius", "rate", "climb_rate",
-        "period", "amplitude_deg", "axes")
-_INITIAL = ("position", "velocity", "attitude_deg", "body_rates", "rotor_speed", "tilt_deg")
-_LIMITS = ("flip_deg", "rotor_saturation")
-_METRICS = ("tracking_start", "settle_band")
-_OUTPUT = ("sample_period",)
+        "vehicle_overrides", "model", "controller", "reference", "disturbances", "initial",
+        "limits", "metrics", "output", "notes")
 _VEH_OVERRIDE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "j_rotor", "j_tilt",
                  "arm_length", "rotor_speed_max", "tilt_max_deg", "tilt_rate_max",
                  "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
-_AXES = ("roll", "pitch", "yaw")
 
-
-@dataclass(frozen=True)
-class Scenario:
-    """A fully resolved scenario.
-
-    Attributes:
-        name, description: identification.
-        vehicle: vehicle parameters after overrides.  model: model options.
-        controller: ``SMCConfig`` or ``LQRConfig``.  controller_kind: ``"smc"``/``"lqr"``.
-        reference_kind: a key of ``references.REFERENCE_KINDS``; reference: its vector.
-        x0: initial state (``layout.NX``).
-        duration (s), dt (s), control_every: plant steps per controller update.
-        sample_every: plant steps per recorded sample.
-        flip_limit: largest tilt of body z from world z before the run fails, rad.
-        overspeed_fails: a rotor command above the limit ends the run (else it is clipped).
-        tracking_start: start of the tracking phase for RMSE, s.
-        settle_band: settling band as a fraction of the step size.
-        raw: the resolved TOML tables (what ``scenario.toml`` holds).
-    """
-
-    name: str
-    description: str
-    vehicle: VehicleParams
-    model: ModelOptions
-    controller: SMCConfig | LQRConfig
-    controller_kind: str
-    reference_kind: str
-    reference: np.ndarray
-    x0: np.ndarray
-    duration: float
-    dt: float
-    control_every: int
-    sample_every: int
-    flip_limit: float
-    overspeed_fails: bool
-    tracking_start: float | None
-    settle_band: float
-    raw: dict[str, Any]
-
-    @property
-    def params(self) -> np.ndarray:
-        """Packed parameter vector of the vehicle and model."""
-        return pack(self.vehicle, self.model)
-
-    @property
-    def n_steps(self) -> int:
-        """Number of plant steps."""
-        return int(round(self.duration / self.dt))
-
-    def with_values(self, **sets: Any) -> "Scenario":
-        """The scenario re-resolved with dotted-key overrides, e.g.
-        ``with_values(**{"vehicle_overrides.arm_length": 0.3})``."""
-        raw = copy.deepcopy(self.raw)
-        for k, v in sets.items():
-            _set_path(raw, k, v, "(override)")
-        return resolve(raw, f"{self.name} (override)")
+__all__ = ["Initial", "Limits", "Metrics", "Output", "Scenario", "builtin_names",
+           "load_raw", "load_scenario", "parse_set", "resolve", "resolved_tables",
+           "scenario_with", "to_toml"]
 
 
 # ----------------------------------------------------------------------------- loading
@@ -194,27 +128,6 @@ def load_scenario(name_or_path: str, sets: list[str] | tuple[str, ...] = (),
 # ----------------------------------------------------------------------------- validation
 
 
-_num = check_number
-
-
-def _vec(src: str, key: str, v: Any, n: int) -> np.ndarray:
-    if not isinstance(v, list) or len(v) != n:
-        raise ConfigError(src, key, f"must be a list of {n} numbers, got {v!r}")
-    return np.array([_num(src, f"{key}[{i}]", e) for i, e in enumerate(v)])
-
-
-def _bool(src: str, key: str, v: Any) -> bool:
-    if not isinstance(v, bool):
-        raise ConfigError(src, key, f"must be true or false, got {v!r}")
-    return v
-
-
-def _choice(src: str, key: str, v: Any, options: Any) -> str:
-    if v not in options:
-        raise ConfigError(src, key, f"must be one of {', '.join(options)}, got {v!r}")
-    return str(v)
-
-
 def _table(src: str, raw: Mapping[str, Any], key: str) -> dict[str, Any]:
     t = raw.get(key, {})
     if not isinstance(t, dict):
@@ -222,156 +135,77 @@ def _table(src: str, raw: Mapping[str, Any], key: str) -> dict[str, Any]:
     return t
 
 
-def _vehicle(raw: Mapping[str, Any], src: str) -> VehicleParams:
-    if "vehicle" not in raw or not isinstance(raw["vehicle"], str):
-        raise ConfigError(src, "vehicle", "missing preset name (e.g. \"paper2\")")
-    name = raw["vehicle"]
-    beside = Path(src).parent / name
-    if name.endswith(".toml") and not Path(name).is_absolute() and beside.is_file():
-        name = str(beside)  # a preset path is relative to the scenario file
-    data, psrc = preset_dict(name)
+def _vehicle(raw: Mapping[str, Any], src: str) -> tuple[VehicleParams, str]:
+    """The vehicle: a preset (name or path) or an inline table, then ``vehicle_overrides``;
+    and the preset's name (empty for an inline vehicle)."""
+    spec = raw.get("vehicle")
     over = _table(src, raw, "vehicle_overrides")
     check_keys(src, "vehicle_overrides.", over, _VEH_OVERRIDE)
-    data = copy.deepcopy(data)
-    data["vehicle"].update(over)
-    return vehicle_from_dict(data, psrc if not over else f"{src} (vehicle_overrides)")
-
-
-def _model(raw: Mapping[str, Any], src: str) -> ModelOptions:
-    t = _table(src, raw, "model")
-    check_keys(src, "model.", t, _MODEL)
-    d = ModelOptions()
-    return ModelOptions(
-        variant=_choice(src, "model.variant", t.get("variant", d.variant), MODEL_VARIANTS),
-        rigid_coupling=_bool(src, "model.rigid_coupling",
-                             t.get("rigid_coupling", d.rigid_coupling)),
-        gyroscopic=_bool(src, "model.gyroscopic", t.get("gyroscopic", d.gyroscopic)),
-        servo_reaction=_bool(src, "model.servo_reaction",
-                             t.get("servo_reaction", d.servo_reaction)),
-        rotor_model=_choice(src, "model.rotor_model", t.get("rotor_model", d.rotor_model),
-                            L.ROTOR_MODELS),
-        servo_model=_choice(src, "model.servo_model", t.get("servo_model", d.servo_model),
-                            L.SERVO_MODELS),
-        motor_speed_gain=_num(src, "model.motor_speed_gain",
-                              t.get("motor_speed_gain", d.motor_speed_gain), nonneg=True))
-
-
-def _gains(src: str, key: str, t: Any, default: SMCGains) -> SMCGains:
-    if t is None:
-        return default
-    if not isinstance(t, dict):
-        raise ConfigError(src, key, "must be a table with k, q, alpha")
-    check_keys(src, key + ".", t, _GAINS)
-    g = SMCGains(_num(src, key + ".k", t.get("k", default.k), positive=True),
-                 _num(src, key + ".q", t.get("q", default.q), nonneg=True),
-                 _num(src, key + ".alpha", t.get("alpha", default.alpha), positive=True))
-    return g
-
-
-def _controller(raw: Mapping[str, Any], src: str) -> tuple[str, SMCConfig | LQRConfig]:
-    t = _table(src, raw, "controller")
-    kind = _choice(src, "controller.type", t.get("type"), ("smc", "lqr"))
-    if kind == "smc":
-        check_keys(src, "controller.", t, _CTRL_SMC)
-        d = SMCConfig()
-        return kind, SMCConfig(
-            mode=_choice(src, "controller.mode", t.get("mode", d.mode), SMC_MODES),
-            attitude=_gains(src, "controller.attitude", t.get("attitude"), d.attitude),
-            altitude=_gains(src, "controller.altitude", t.get("altitude"), d.altitude),
-            xy=_gains(src, "controller.xy", t.get("xy"), d.xy),
-            boundary_layer=_num(src, "controller.boundary_layer",
-                                t.get("boundary_layer", d.boundary_layer), nonneg=True),
-            max_tilt=math.radians(_num(src, "controller.max_tilt_deg",
-                                       t.get("max_tilt_deg", math.degrees(d.max_tilt)),
-                                       positive=True)))
-    check_keys(src, "controller.", t, _CTRL_LQR)
-    d2 = LQRConfig()
-
-    def diag(key: str, default: tuple[float, ...], n: int, positive: bool) -> tuple[float, ...]:
-        v = _vec(src, "controller." + key, t.get(key, list(default)), n)
-        if positive and np.any(v <= 0):
-            raise ConfigError(src, "controller." + key, "entries must be positive")
-        if np.any(v < 0):
-            raise ConfigError(src, "controller." + key, "entries must not be negative")
-        return tuple(float(e) for e in v)
-
-    return kind, LQRConfig(
-        q_position=diag("q_position", d2.q_position, 6, False),
-        r_position=diag("r_position", d2.r_position, 3, True),
-        q_attitude=diag("q_attitude", d2.q_attitude, 6, False),
-        r_attitude=diag("r_attitude", d2.r_attitude, 3, True),
-        feedforward=_bool(src, "controller.feedforward", t.get("feedforward", d2.feedforward)))
-
-
-def _reference(raw: Mapping[str, Any], src: str) -> tuple[str, np.ndarray]:
-    t = _table(src, raw, "reference")
-    check_keys(src, "reference.", t, _REF)
-    kind = _choice(src, "reference.type", t.get("type", "setpoint"), REFERENCE_KINDS)
-    allowed = {"setpoint": (), "helix": ("radius", "rate", "climb_rate"),
-               "circle": ("radius", "period"),
-               "attitude_square": ("amplitude_deg", "period", "axes")}[kind]
-    for k in t:
-        if k not in ("type", "position", "attitude_deg", "t_start") + allowed:
-            raise ConfigError(src, "reference." + k, f"not used by a {kind} reference")
-    Rp = np.zeros(NRP)
-    Rp[0:3] = _vec(src, "reference.position", t.get("position", [0.0, 0.0, 0.0]), 3)
-    Rp[3:6] = np.radians(_vec(src, "reference.attitude_deg",
-                              t.get("attitude_deg", [0.0, 0.0, 0.0]), 3))
-    Rp[6] = _num(src, "reference.t_start", t.get("t_start", 0.0), nonneg=True)
-    for k in allowed:
-        if k not in t:
-            raise ConfigError(src, "reference." + k, f"missing key (a {kind} reference needs it)")
-    if kind == "helix":
-        Rp[7] = _num(src, "reference.radius", t["radius"], positive=True)
-        Rp[8] = _num(src, "reference.rate", t["rate"])
-        Rp[9] = _num(src, "reference.climb_rate", t["climb_rate"])
-    elif kind == "circle":
-        Rp[7] = _num(src, "reference.radius", t["radius"], positive=True)
-        Rp[8] = _num(src, "reference.period", t["period"], positive=True)
-    elif kind == "attitude_square":
-        Rp[7] = math.radians(_num(src, "reference.amplitude_deg", t["amplitude_deg"],
-                                  positive=True))
-        Rp[8] = _num(src, "reference.period", t["period"], positive=True)
-        axes = t["axes"]
-        if not isinstance(axes, list) or not axes or any(a not in _AXES for a in axes):
-            raise ConfigError(src, "reference.axes",
-                              f"must be a non-empty list of {', '.join(_AXES)}")
-        for a in axes:
-            Rp[9 + _AXES.index(a)] = 1.0
-    return kind, Rp
-
-
-def _initial(raw: Mapping[str, Any], src: str, v: VehicleParams) -> np.ndarray:
-    from ..frames import euler_to_quat
-
-    t = _table(src, raw, "initial")
-    check_keys(src, "initial.", t, _INITIAL)
-    x = np.zeros(L.NX)
-    x[L.PX:L.PX + 3] = _vec(src, "initial.position", t.get("position", [0.0] * 3), 3)
-    x[L.VX:L.VX + 3] = _vec(src, "initial.velocity", t.get("velocity", [0.0] * 3), 3)
-    att = np.radians(_vec(src, "initial.attitude_deg", t.get("attitude_deg", [0.0] * 3), 3))
-    x[L.QW:L.QZ + 1] = euler_to_quat(att[0], att[1], att[2])
-    x[L.WX:L.WX + 3] = _vec(src, "initial.body_rates", t.get("body_rates", [0.0] * 3), 3)
-    rs = t.get("rotor_speed", "hover")
-    if rs == "hover":
-        x[L.ROTOR0:L.ROTOR0 + 4] = v.hover_rotor_speed
+    if isinstance(spec, dict):       # inline: what scenario.toml holds for a Python vehicle
+        data = {k: v for k, v in spec.items() if k in ("name", "source", "motor")}
+        data["vehicle"] = {k: v for k, v in spec.items() if k not in data}
+        data.setdefault("name", "inline")
+        name, psrc = "", f"{src} (vehicle)"
+    elif isinstance(spec, str):
+        name = spec
+        beside = Path(src).parent / spec
+        if spec.endswith(".toml") and not Path(spec).is_absolute() and beside.is_file():
+            spec = str(beside)  # a preset path is relative to the scenario file
+        data, psrc = preset_dict(spec)
     else:
-        n = _num(src, "initial.rotor_speed", rs, nonneg=True)
-        if n > v.rotor_speed_max:
-            raise ConfigError(src, "initial.rotor_speed", "above the vehicle's rotor_speed_max")
-        x[L.ROTOR0:L.ROTOR0 + 4] = n
-    tilt = np.radians(_vec(src, "initial.tilt_deg", t.get("tilt_deg", [0.0] * 4), 4))
-    if np.any(np.abs(tilt) > v.tilt_max + 1e-12):
-        raise ConfigError(src, "initial.tilt_deg", "beyond the vehicle's tilt_max_deg")
-    x[L.TILT0:L.TILT0 + 4] = tilt
-    return x
+        raise ConfigError(src, "vehicle", "missing preset name (e.g. \"paper2\") or table")
+    data = copy.deepcopy(data)
+    if over:
+        if not isinstance(data.get("vehicle"), dict):
+            raise ConfigError(psrc, "vehicle", "must be a table")
+        data["vehicle"].update(over)
+    return vehicle_from_dict(data, psrc if not over else f"{src} (vehicle_overrides)"), name
 
 
-def _steps_of(src: str, key: str, period: float, dt: float) -> int:
-    n = period / dt
-    if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
-        raise ConfigError(src, key, f"must be a whole multiple of dt = {dt:g} s")
-    return int(round(n))
+def _typed(raw: Mapping[str, Any], src: str, key: str, registry: Any,
+           default: str | None) -> tuple[Any, Any]:
+    t = _table(src, raw, key)
+    kind = t.get("type", default)
+    spec = registry.get(kind, src, f"{key}.type")
+    return spec, cfg.from_table(spec.config, t, src, key + ".", skip=("type",))
+
+
+def _disturbances(raw: Mapping[str, Any], src: str) -> tuple[Any, ...]:
+    items = raw.get("disturbances", [])
+    if not isinstance(items, list):
+        raise ConfigError(src, "disturbances", "must be an array of tables "
+                          "([[disturbances]])")
+    out = []
+    for i, t in enumerate(items):
+        key = f"disturbances[{i}]"
+        if not isinstance(t, dict):
+            raise ConfigError(src, key, "must be a table")
+        spec = DISTURBANCES.get(t.get("type"), src, f"{key}.type")
+        out.append(cfg.from_table(spec.config, t, src, key + ".", skip=("type",)))
+    return tuple(out)
+
+
+def _prefix_of(owner: str, sc_parts: Mapping[str, Any]) -> tuple[str, type | None]:
+    # the TOML table (and config class) of a class whose __post_init__ found the problem
+    for prefix, obj in sc_parts.items():
+        if type(obj).__name__ == owner:
+            return prefix, type(obj)
+    return "", None
+
+
+def _remap(e: ConfigError, src: str, parts: Mapping[str, Any]) -> ConfigError:
+    """A problem found by an object's own checks, named as the file's key."""
+    if e.source == "Scenario":
+        return ConfigError(src, e.key, e.problem)
+    prefix, cls = _prefix_of(e.source, parts)
+    if cls is None:
+        return e
+    key = e.key
+    if dataclasses.is_dataclass(cls):
+        for f in dataclasses.fields(cls):
+            if key == f.name or key.startswith(f.name + "["):
+                key = cfg.toml_key(f) + key[len(f.name):]
+    return ConfigError(src, prefix + key, e.problem)
 
 
 def resolve(raw: dict[str, Any], src: str) -> Scenario:
@@ -380,118 +214,88 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
     for k in ("name", "vehicle", "duration", "controller"):
         if k not in raw:
             raise ConfigError(src, k, "missing key")
-    vehicle = _vehicle(raw, src)
-    model = _model(raw, src)
-    if model.rotor_model == "dc_motor" and vehicle.motor is None:
-        raise ConfigError(src, "model.rotor_model", f"preset {vehicle.name} has no [motor]")
-    kind, ctrl = _controller(raw, src)
-    if isinstance(ctrl, LQRConfig):
-        from ..control.lqr import attitude_model, lqr_gain, position_model
-
-        for loop, plant, q, r in (
-                ("position", position_model(vehicle.mass), ctrl.q_position, ctrl.r_position),
-                ("attitude", attitude_model(vehicle.ixx, vehicle.iyy, vehicle.izz),
-                 ctrl.q_attitude, ctrl.r_attitude)):
-            try:
-                lqr_gain(*plant, np.diag(q), np.diag(r))
-            except (ValueError, np.linalg.LinAlgError) as e:
-                raise ConfigError(src, f"controller.q_{loop}/r_{loop}", "these LQR weights "
-                                  f"have no stabilising solution ({str(e).splitlines()[0]})"
-                                  ) from None
-    ref_kind, Rp = _reference(raw, src)
-    x0 = _initial(raw, src, vehicle)
-    duration = _num(src, "duration", raw["duration"], positive=True)
-    dt = _num(src, "dt", raw.get("dt", 1e-3), positive=True)
-    if dt > duration:
-        raise ConfigError(src, "dt", "is longer than the duration")
-    rate = _num(src, "control_rate", raw.get("control_rate", 1.0 / dt), positive=True)
-    control_every = _steps_of(src, "control_rate", 1.0 / rate, dt)
-    out = _table(src, raw, "output")
-    check_keys(src, "output.", out, _OUTPUT)
-    default_period = dt * max(1, round(0.005 / dt))
-    sample_every = _steps_of(src, "output.sample_period",
-                             _num(src, "output.sample_period",
-                                  out.get("sample_period", default_period), positive=True), dt)
-    n_steps = duration / dt
-    if abs(n_steps - round(n_steps)) > 1e-6 * n_steps:
-        raise ConfigError(src, "duration", f"must be a whole multiple of dt = {dt:g} s")
-    if round(n_steps) % sample_every:
-        raise ConfigError(src, "output.sample_period",
-                          f"must divide the duration {duration:g} s into whole samples")
-    lim = _table(src, raw, "limits")
-    check_keys(src, "limits.", lim, _LIMITS)
-    flip = math.radians(_num(src, "limits.flip_deg", lim.get("flip_deg", 120.0), positive=True))
-    sat = _choice(src, "limits.rotor_saturation", lim.get("rotor_saturation", "clip"),
-                  ("clip", "fail"))
-    met = _table(src, raw, "metrics")
-    check_keys(src, "metrics.", met, _METRICS)
-    ts = met.get("tracking_start")
-    tracking_start = (_num(src, "metrics.tracking_start", ts, nonneg=True) if ts is not None
-                      else (float(Rp[6]) if ref_kind in ("helix", "circle") else None))
-    band = _num(src, "metrics.settle_band", met.get("settle_band", 0.02), positive=True)
     for k in ("notes", "name", "description"):
         if not isinstance(raw.get(k, ""), str):
             raise ConfigError(src, k, "must be a string")
-    return Scenario(
-        name=str(raw["name"]), description=str(raw.get("description", "")), vehicle=vehicle,
-        model=model, controller=ctrl, controller_kind=kind, reference_kind=ref_kind,
-        reference=Rp, x0=x0, duration=duration, dt=dt, control_every=control_every,
-        sample_every=sample_every, flip_limit=flip, overspeed_fails=sat == "fail",
-        tracking_start=tracking_start, settle_band=band,
-        raw={k: v for k, v in copy.deepcopy(raw).items() if k != "base"})
+    vehicle, preset = _vehicle(raw, src)
+    model = cfg.from_table(ModelOptions, _table(src, raw, "model"), src, "model.")
+    cspec, controller = _typed(raw, src, "controller", CONTROLLERS, None)
+    cspec.check_vehicle(vehicle, src, "controller.type")
+    _, reference = _typed(raw, src, "reference", REFERENCES, "setpoint")
+    parts: dict[str, Any] = {
+        "model.": model, "controller.": controller, "reference.": reference,
+        "initial.": cfg.from_table(Initial, _table(src, raw, "initial"), src, "initial."),
+        "limits.": cfg.from_table(Limits, _table(src, raw, "limits"), src, "limits."),
+        "metrics.": cfg.from_table(Metrics, _table(src, raw, "metrics"), src, "metrics."),
+        "output.": cfg.from_table(Output, _table(src, raw, "output"), src, "output."),
+    }
+    disturbances = _disturbances(raw, src)
+    for i, d in enumerate(disturbances):
+        parts[f"disturbances[{i}]."] = d
+    timing = {k: cfg._number(src, k, raw[k]) for k in ("duration", "dt", "control_rate")
+              if k in raw}
+    try:
+        return Scenario(
+            vehicle=vehicle, model=model, controller=controller, reference=reference,
+            disturbances=disturbances, initial=parts["initial."], limits=parts["limits."],
+            metrics=parts["metrics."], output=parts["output."], **timing,
+            name=str(raw["name"]), description=str(raw.get("description", "")),
+            notes=str(raw.get("notes", "")), vehicle_source=preset)
+    except ConfigError as e:
+        raise _remap(e, src, parts) from None
 
 
 def resolved_tables(sc: Scenario) -> dict[str, Any]:
     """Every setting of the scenario, defaults and vehicle values included: loading this
     back (``scenario.toml``) repeats the run exactly."""
     v = sc.vehicle
-    d: dict[str, Any] = {"name": sc.name, "description": sc.description,
-                         "vehicle": sc.raw["vehicle"], "duration": sc.duration, "dt": sc.dt,
-                         "control_rate": 1.0 / (sc.dt * sc.control_every)}
-    if "notes" in sc.raw:
-        d["notes"] = sc.raw["notes"]
-    d["vehicle_overrides"] = {k: (math.degrees(v.tilt_max) if k == "tilt_max_deg" else
-                                  v.arm_length if k == "arm_length" else getattr(v, k))
-                              for k in _VEH_OVERRIDE}
-    m = sc.model
-    d["model"] = {k: getattr(m, k) for k in _MODEL}
-    c = sc.controller
-    if isinstance(c, SMCConfig):
-        d["controller"] = {"type": "smc", "mode": c.mode, "boundary_layer": c.boundary_layer,
-                           "max_tilt_deg": math.degrees(c.max_tilt)}
-        for grp in ("attitude", "altitude", "xy"):
-            g = getattr(c, grp)
-            d["controller"][grp] = {"k": g.k, "q": g.q, "alpha": g.alpha}
-    else:
-        d["controller"] = {"type": "lqr", "q_position": list(c.q_position),
-                           "r_position": list(c.r_position), "q_attitude": list(c.q_attitude),
-                           "r_attitude": list(c.r_attitude), "feedforward": c.feedforward}
-    Rp = sc.reference
-    ref: dict[str, Any] = {"type": sc.reference_kind, "position": Rp[0:3].tolist(),
-                           "attitude_deg": np.degrees(Rp[3:6]).tolist(), "t_start": Rp[6]}
-    if sc.reference_kind == "helix":
-        ref.update(radius=Rp[7], rate=Rp[8], climb_rate=Rp[9])
-    elif sc.reference_kind == "circle":
-        ref.update(radius=Rp[7], period=Rp[8])
-    elif sc.reference_kind == "attitude_square":
-        ref.update(amplitude_deg=math.degrees(Rp[7]), period=Rp[8],
-                   axes=[a for i, a in enumerate(_AXES) if Rp[9 + i] != 0.0])
-    d["reference"] = ref
-    from ..frames import quat_to_euler
-    x = sc.x0
-    d["initial"] = {"position": x[0:3].tolist(), "velocity": x[3:6].tolist(),
-                    "attitude_deg": np.degrees(quat_to_euler(*x[6:10])).tolist(),
-                    "body_rates": x[10:13].tolist(), "rotor_speed": float(x[L.ROTOR0]),
-                    "tilt_deg": np.degrees(x[L.TILT0:L.TILT0 + 4]).tolist()}
-    if np.ptp(x[L.ROTOR0:L.ROTOR0 + 4]) > 0:
-        raise ValueError("unequal initial rotor speeds cannot be written")
-    d["limits"] = {"flip_deg": math.degrees(sc.flip_limit),
-                   "rotor_saturation": "fail" if sc.overspeed_fails else "clip"}
-    d["metrics"] = {"settle_band": sc.settle_band}
-    if sc.tracking_start is not None:
-        d["metrics"]["tracking_start"] = sc.tracking_start
-    d["output"] = {"sample_period": sc.dt * sc.sample_every}
+    d: dict[str, Any] = {"name": sc.name, "description": sc.description}
+    if sc.notes:
+        d["notes"] = sc.notes
+    d.update({"duration": sc.duration, "dt": sc.dt, "control_rate": sc.control_rate})
+    vd = vehicle_to_dict(v)
+    try:
+        from_preset = vehicle_from_dict(preset_dict(sc.vehicle_source)[0], "") if (
+            sc.vehicle_source) else None
+    except ConfigError:
+        from_preset = None
+    if from_preset is not None and (from_preset.layout, from_preset.motor,
+                                    from_preset.geometry.arm_angles) == (
+                                        v.layout, v.motor, v.geometry.arm_angles):
+        d["vehicle"] = sc.vehicle_source
+        d["vehicle_overrides"] = {k: (math.degrees(v.tilt_max) if k == "tilt_max_deg" else
+                                      v.arm_length if k == "arm_length" else getattr(v, k))
+                                  for k in _VEH_OVERRIDE}
+    else:                                  # a vehicle of its own: written out whole
+        inline = {"name": vd["name"], "source": vd["source"], **vd["vehicle"]}
+        if "motor" in vd:
+            inline["motor"] = vd["motor"]
+        d["vehicle"] = inline
+    d["model"] = cfg.to_table(sc.model)
+    d["controller"] = {"type": sc.controller_kind, **cfg.to_table(sc.controller)}
+    d["reference"] = {"type": sc.reference_kind, **cfg.to_table(sc.reference)}
+    if sc.disturbances:
+        d["disturbances"] = [{"type": _dist_name(c), **cfg.to_table(c)}
+                             for c in sc.disturbances]
+    d["initial"] = cfg.to_table(sc.initial)
+    d["limits"] = cfg.to_table(sc.limits)
+    d["metrics"] = cfg.to_table(sc.metrics)
+    d["output"] = {"sample_period": sc.sample_period}
     return d
+
+
+def _dist_name(config: Any) -> str:
+    from ..disturbances.base import spec_of
+
+    return spec_of(config).name
+
+
+def scenario_with(sc: Scenario, sets: Mapping[str, Any]) -> Scenario:
+    """``sc`` re-resolved from its own tables with dotted-key overrides (``with_values``)."""
+    raw = resolved_tables(sc)
+    for k, v in sets.items():
+        _set_path(raw, k, v, "(override)")
+    return resolve(raw, f"{sc.name} (override)")
 
 
 # ----------------------------------------------------------------------------- writing
@@ -509,12 +313,22 @@ def _toml_value(v: Any) -> str:
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
+def _tables(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(e, Mapping) for e in v)
+
+
 def to_toml(data: Mapping[str, Any], _prefix: str = "") -> str:
-    """Write nested tables of scalars and lists as TOML (what ``scenario.toml`` holds)."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, Mapping)]
+    """Write nested tables of scalars and lists as TOML (what ``scenario.toml`` holds); a
+    list of tables is an array of tables (``[[name]]``)."""
+    lines = [f"{k} = {_toml_value(v)}" for k, v in data.items()
+             if not isinstance(v, Mapping) and not _tables(v)]
     for k, v in data.items():
+        name = f"{_prefix}{k}"
         if isinstance(v, Mapping):
-            name = f"{_prefix}{k}"
             body = to_toml(v, name + ".")
             lines.append(f"\n[{name}]\n{body}" if body else f"\n[{name}]")
+        elif _tables(v):
+            for item in v:
+                body = to_toml(item, name + ".")
+                lines.append(f"\n[[{name}]]\n{body}" if body else f"\n[[{name}]]")
     return "\n".join(lines).strip("\n")

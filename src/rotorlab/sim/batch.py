@@ -10,16 +10,20 @@ step of every vehicle.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
 from .. import layout as L
 from ..params import derive
-from ..references import NRP, REFERENCE_KINDS
-from ..scenarios.scenario import Scenario
-from .closed_loop import CONTROLLER_KINDS, NSUM, run_batch
+from ..control.base import CONTROLLERS
+from ..layout import NRP, NSUM
+from ..references.base import REFERENCES
+from ..scenarios.objects import Scenario
+from .closed_loop import run_batch
+from .external import fly_external
 from .results import BatchResult
-from .simulate import limits_vector
+from .simulate import limits_vector, make_scenario
 
 
 def _rows(a: np.ndarray | None, default: np.ndarray, n: int, width: int,
@@ -50,6 +54,8 @@ class PreparedBatch:
     control_every: int
     sample_every: int
     limits: np.ndarray
+    D: np.ndarray | None = None
+    controller: Callable[..., Any] | None = None
 
     def run(self) -> BatchResult:
         """Run the kernel once and wrap what it kept."""
@@ -64,9 +70,16 @@ class PreparedBatch:
         status = np.zeros(n, dtype=np.int64)
         steps = np.zeros(n, dtype=np.int64)
         n_rec = np.zeros(n, dtype=np.int64)
-        run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
-               self.n_steps, self.control_every, self.sample_every, self.limits, rec_x, rec_u,
-               rec_r, rec_aux, summary, status, steps, n_rec)
+        D = self.D if self.D is not None else np.zeros((n, L.NDP))
+        if self.controller is not None:
+            fly_external(self.controller, X, self.P, self.C, self.R, D, self.ref_kind,
+                         self.dt, self.n_steps, self.control_every, self.sample_every,
+                         self.limits, (rec_x, rec_u, rec_r, rec_aux), summary, status,
+                         steps, n_rec, False)
+        else:
+            run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
+                      self.n_steps, self.control_every, self.sample_every, self.limits,
+                      rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec, D=D)
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
         if self.sample_every:
             m = int(n_rec.max()) if n else 0
@@ -77,14 +90,15 @@ class PreparedBatch:
         return out
 
 
-def prepare_batch(scenario: Scenario, n: int | None = None, *,
-                  x0: np.ndarray | None = None, params: np.ndarray | None = None,
-                  references: np.ndarray | None = None, redesign: bool = False,
-                  record: str = "summary", sample_every: int | None = None) -> PreparedBatch:
+def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None,
+                  reference: Any = None, x0: np.ndarray | None = None,
+                  params: np.ndarray | None = None, references: np.ndarray | None = None,
+                  disturbances: np.ndarray | None = None, redesign: bool = False,
+                  record: str = "summary", sample_every: int | None = None,
+                  **parts: Any) -> PreparedBatch:
     """The arrays of :func:`simulate_batch` (same arguments), without running."""
-    sc = scenario
     if n is None:
-        for a in (x0, params, references):
+        for a in (x0, params, references, disturbances):
             if a is not None and np.ndim(a) == 2:
                 n = len(a)
                 break
@@ -92,42 +106,55 @@ def prepare_batch(scenario: Scenario, n: int | None = None, *,
             raise ValueError("give n or a per-vehicle array")
     if record not in ("summary", "full"):
         raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
+    sc, fn = make_scenario(scenario, controller, reference, **parts)
     P0 = sc.params
     X = _rows(x0, sc.x0, n, L.NX, "x0")
     P = derive(_rows(params, P0, n, L.NP, "params").copy())   # never change the caller's
-    R = _rows(references, sc.reference, n, NRP, "references")
+    R = _rows(references, sc.reference_params, n, NRP, "references")
+    D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances")
     if redesign:
-        C = np.stack([sc.controller.pack(p) for p in P])
+        C = np.stack([sc.controller_vector(p) for p in P])
     else:
-        C = np.tile(sc.controller.pack(P0), (n, 1))
+        C = np.tile(sc.controller_vector(P0), (n, 1))
     limits = limits_vector(sc)
     every = (sample_every or sc.sample_every) if record == "full" else 0
-    return PreparedBatch(X, P, CONTROLLER_KINDS[sc.controller_kind], C,
-                         REFERENCE_KINDS[sc.reference_kind], R, sc.dt, sc.n_steps,
-                         sc.control_every, every, limits)
+    return PreparedBatch(X, P, CONTROLLERS.code(sc.controller_kind), C,
+                         REFERENCES.code(sc.reference_kind), R, sc.dt, sc.n_steps,
+                         sc.control_every, every, limits, D, fn)
 
 
-def simulate_batch(scenario: Scenario, n: int | None = None, *,
-                   x0: np.ndarray | None = None, params: np.ndarray | None = None,
-                   references: np.ndarray | None = None, redesign: bool = False,
-                   record: str = "summary", sample_every: int | None = None) -> BatchResult:
-    """Simulate a batch of vehicles of one scenario.
+def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = None,
+                   reference: Any = None, x0: np.ndarray | None = None,
+                   params: np.ndarray | None = None, references: np.ndarray | None = None,
+                   disturbances: np.ndarray | None = None, redesign: bool = False,
+                   record: str = "summary", sample_every: int | None = None,
+                   **parts: Any) -> BatchResult:
+    """Simulate a batch of vehicles: one scenario, per-vehicle variations.
 
     Args:
-        scenario: controller, reference kind, step, duration and defaults.
+        scenario: a ``Scenario``, or a ``VehicleParams`` with ``controller`` and
+            ``reference`` (and any other part of a scenario as keywords, as
+            :func:`~rotorlab.sim.simulate.simulate` takes them).
         n: batch size (else taken from the first per-vehicle array given).
+        controller: a registered controller's config or a Python callable (it receives
+            arrays with a leading vehicle axis).
         x0: ``(B, NX)`` initial states (default: the scenario's).
         params: ``(B, NP)`` packed plant parameters (default: the scenario's vehicle), e.g.
             from :func:`perturbed_params`.
-        references: ``(B, NRP)`` reference vectors (default: the scenario's).
+        references: ``(B, NRP)`` reference vectors (default: the scenario's), e.g. from
+            :func:`random_targets`.
+        disturbances: ``(B, NDP)`` disturbance vectors (default: the scenario's), e.g.
+            ``pack_disturbances`` of each vehicle's disturbances.
         redesign: design each vehicle's controller for its own parameters; by default every
             vehicle flies the controller designed for the scenario's nominal vehicle.
         record: ``"summary"`` (final states and summary only) or ``"full"``.
         sample_every: plant steps per recorded sample with ``record="full"`` (default: the
             scenario's).
     """
-    return prepare_batch(scenario, n, x0=x0, params=params, references=references,
-                         redesign=redesign, record=record, sample_every=sample_every).run()
+    return prepare_batch(scenario, n, controller=controller, reference=reference, x0=x0,
+                         params=params, references=references, disturbances=disturbances,
+                         redesign=redesign, record=record, sample_every=sample_every,
+                         **parts).run()
 
 
 def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
@@ -156,7 +183,7 @@ def random_targets(scenario: Scenario, n: int, rng: np.random.Generator, *,
     """``(n, NRP)`` references of the scenario with the target position moved uniformly by up
     to ``position_spread`` m per axis and the target attitude by up to ``attitude_spread``
     rad."""
-    R = np.tile(scenario.reference, (n, 1))
+    R = np.tile(scenario.reference_params, (n, 1))
     R[:, 0:3] += rng.uniform(-position_spread, position_spread, (n, 3))
     if attitude_spread:
         R[:, 3:6] += rng.uniform(-attitude_spread, attitude_spread, (n, 3))

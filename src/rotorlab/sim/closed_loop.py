@@ -27,79 +27,30 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit, jit_alloc, jit_inline
-from ..group import at, load_rows, store_rows
 from ..control.allocation import FLAG_ROTOR_LIMIT
-from ..control.common import NC
-from ..control.lqr import lqr_law
-from ..control.smc import smc_law, smc_prepare
+from ..control.base import CONTROLLERS
 from ..elementary import atan2
 from ..frames import euler_quat_components
-from ..models.dynamics import NACTION
-from ..references import NRP, reference
+from ..group import (G_AUX, G_C, G_CACHE, G_CFLAGS, G_CHK, G_CIN, G_CS, G_DP, G_DS, G_EXT,
+                     G_K1, G_K2, G_K3, G_K4, G_LIVE, G_OBS, G_P, G_R, G_ROWS, G_RP, G_STATUS,
+                     G_SUM, G_T, G_TRIG, G_U, G_W, G_X, at, load_rows, store_rows)
+from ..layout import (LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM, NSUM,
+                      S_ATT_MAX, S_ATT_SQ, S_FLAGS, S_POS_MAX, S_POS_SQ, S_ROTOR_MAX,
+                      S_SAMPLES, S_TILT_MAX)
+from ..models.dynamics import attitude_state
+from ..references import REFERENCES
+from .dispatch import control_step, disturbance_step, kernel_key, reference_step
 from .integrate import group_flags, rk4_group
 
-CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = 0, 1, 2
-CONTROLLER_KINDS = {"open_loop": CTRL_OPEN_LOOP, "smc": CTRL_SMC, "lqr": CTRL_LQR}
+CONTROLLER_KINDS = {name: CONTROLLERS.code(name) for name in CONTROLLERS.names()}
+"""Kernel code of each registered built-in controller (its registration index)."""
+CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = (CONTROLLER_KINDS["open_loop"], CONTROLLER_KINDS["smc"],
+                                      CONTROLLER_KINDS["lqr"])
+REFERENCE_KINDS = {name: REFERENCES.code(name) for name in REFERENCES.names()}
 
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
 
-# limits vector: cosine of the flip limit, 1 if a clipped rotor command ends the run,
-# plant steps between summary samples
-LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY = 0, 1, 2
-NLIM = 3
-
-# summary vector: errors and actuator peaks sampled every LIM_SUMMARY_EVERY steps (at a
-# controller update), allocation flags gathered at every controller update
-(S_POS_SQ, S_POS_MAX, S_ATT_SQ, S_ATT_MAX, S_ROTOR_MAX, S_TILT_MAX, S_SAMPLES,
- S_FLAGS) = range(8)
-NSUM = 8
-
-
 W = L.LANES
-
-# rows of a group array: each vector of each vehicle, then the step's scratch
-G_X = 0                         # state (NX)
-G_U = G_X + L.NX                # command held (NU)
-G_P = G_U + L.NU                # plant parameters (NP)
-G_C = G_P + L.NP                # controller vector (NC)
-G_RP = G_C + NC                 # reference parameters (NRP)
-G_R = G_RP + NRP                # reference at the last evaluation (NR)
-G_AUX = G_R + L.NR              # controller diagnostics (NAUX)
-G_K1 = G_AUX + L.NAUX           # RK4 stages (NX each) and stage state
-G_K2 = G_K1 + L.NX
-G_K3 = G_K2 + L.NX
-G_K4 = G_K3 + L.NX
-G_T = G_K4 + L.NX
-G_TRIG = G_T + L.NX             # sines and cosines of the four tilts (8)
-G_W = G_TRIG + 8                # the rotors' action (NACTION)
-G_SUM = G_W + NACTION           # running summary (NSUM)
-G_CACHE = G_SUM + NSUM          # last reference attitude and its quaternion (7; qw = 0: none)
-G_YAW = G_CACHE + 7             # sine and cosine of the reference yaw (SMC)
-G_CHK = G_YAW + 2               # status code of the last check
-G_LIVE = G_CHK + 1              # 1 while the lane's vehicle flies, 0 once retired
-G_STATUS = G_LIVE + 1           # the vehicle's status code at this step
-G_ROWS = G_STATUS + 1
-
-
-@jit_inline
-def control_step(kind: int, G: np.ndarray, nl: int) -> None:
-    """Run controller ``kind`` once for lanes ``0:nl``: command rows ``G_U`` and
-    diagnostics ``G_AUX``."""
-    if kind == CTRL_SMC:
-        for l in range(nl):
-            smc_prepare(G, l, G_R, G_YAW)
-        for l in range(nl):
-            smc_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX, G_YAW)
-    elif kind == CTRL_LQR:
-        for l in range(nl):
-            lqr_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX)
-    else:
-        for i in range(L.NU):
-            for l in range(nl):
-                G[at(G_U + i, l)] = G[at(G_C + i, l)]
-        for i in range(L.NAUX):
-            for l in range(nl):
-                G[at(G_AUX + i, l)] = 0.0
 
 
 @jit_inline
@@ -178,15 +129,6 @@ def summary_sample(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
 
 
 @jit_inline
-def _flags(kind: int, G: np.ndarray, l: int) -> int:
-    if kind == CTRL_LQR:
-        return int(G[at(G_AUX + 6, l)])
-    if kind == CTRL_SMC:
-        return int(G[at(G_AUX + 7, l)])
-    return 0
-
-
-@jit_inline
 def _check(G: np.ndarray, nl: int, flip_cos: float) -> None:
     # status code of each lane's state into row G_CHK; loops over the lanes innermost and
     # no early exit, so that they vectorise
@@ -240,13 +182,16 @@ def _retire(G: np.ndarray, l: int, b: int, k: int, X: np.ndarray, summary: np.nd
 
 
 @jit
-def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt: float,
+def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kind: int,
+              dt: float,
               k0: int, n_steps: int, last: bool, ctrl_every: int, rec_every: int,
               limits: np.ndarray, X: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
               rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
               status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> int:
     """Steps ``k0 .. n_steps`` of the vehicles ``b0 .. b0 + nl`` in lanes ``0:nl`` of group
-    array ``G`` (``new_group``); returns the step reached.
+    array ``G`` (``new_group``); returns the step reached. ``key`` is
+    ``dispatch.kernel_key()`` (the registered plug-ins); ``ctrl_kind`` and ``ref_kind`` the
+    controller's and the reference's registration index.
 
     Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*[b]``
     (``rec_every = 0``: record nothing; at most ``rec_x.shape[1]`` per vehicle, counted in
@@ -257,6 +202,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
     retires the vehicles still flying (``X[b]``, ``summary[b]``, ``status[b]``,
     ``steps[b]`` are written when a vehicle is retired). The arrays' shapes are not checked
     here (``run_batch`` does)."""
+    numba.literally(key)
     cap = rec_x.shape[1]
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
     flip_cos = limits[LIM_FLIP_COS]
@@ -272,13 +218,13 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
         do_rec = rec_every > 0 and k % rec_every == 0 and (k < n_steps or last)
         if do_ctrl or do_rec:
             for l in range(nl):
-                reference(t, ref_kind, G, l, G_RP, G_R)
+                reference_step(key, ref_kind, t, G, l, G_RP, G_R)
         failing = False
         if do_ctrl:
-            control_step(ctrl_kind, G, nl)
+            control_step(key, ctrl_kind, G, nl)
             for l in range(nl):
                 code = STATUS_OK
-                fl = _flags(ctrl_kind, G, l)
+                fl = int(G[at(G_CFLAGS, l)])
                 if overspeed_fails and (fl & FLAG_ROTOR_LIMIT):
                     code = STATUS_OVERSPEED
                 for i in range(L.NU):
@@ -307,7 +253,8 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
                     live -= 1
         if live == 0 or k >= n_steps:
             break
-        rk4_group(G, nl, dt, G_X, G_U, G_P, G_K1, G_K2, G_K3, G_K4, G_T, G_TRIG, G_W,
+        disturbance_step(key, t, G, nl)
+        rk4_group(G, nl, dt, G_X, G_U, G_P, G_EXT, G_K1, G_K2, G_K3, G_K4, G_T, G_TRIG, G_W,
                   frozen, small)
         k += 1
         _check(G, nl, flip_cos)
@@ -316,7 +263,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
                 b = b0 + l
                 G[at(G_STATUS, l)] = G[at(G_CHK, l)]
                 if n_rec[b] < cap:
-                    reference(k * dt, ref_kind, G, l, G_RP, G_R)
+                    reference_step(key, ref_kind, k * dt, G, l, G_RP, G_R)
                     _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
                     n_rec[b] += 1
                 _retire(G, l, b, k, X, summary, status, steps, True)
@@ -330,10 +277,11 @@ def run_group(G: np.ndarray, nl: int, b0: int, ctrl_kind: int, ref_kind: int, dt
 
 @jit
 def fill_group(G: np.ndarray, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
-               b0: int, nl: int) -> None:
+               D: np.ndarray, b0: int, nl: int) -> None:
     """Reset group array ``G`` (``G_ROWS * LANES``) to the vehicles ``b0 .. b0 + nl`` of the
-    batch arrays ``X`` (states), ``P`` (plant parameters), ``C`` (controller vectors) and
-    ``Rp`` (reference parameters) in lanes ``0:nl``, all flying, summaries zero."""
+    batch arrays ``X`` (states), ``P`` (plant parameters), ``C`` (controller vectors), ``Rp``
+    (reference parameters) and ``D`` (disturbance parameters) in lanes ``0:nl``, all flying,
+    controller and disturbance states and summaries zero, no external wrench."""
     for i in range(G.shape[0]):
         G[i] = 0.0
     for l in range(nl):
@@ -342,43 +290,50 @@ def fill_group(G: np.ndarray, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: n
         load_rows(G, l, G_P, P[b])
         load_rows(G, l, G_C, C[b])
         load_rows(G, l, G_RP, Rp[b])
+        load_rows(G, l, G_DP, D[b])
         G[at(G_LIVE, l)] = 1.0
+    for k in range(L.NEXT):
+        for l in range(W):
+            G[at(G_EXT + k, l)] = L.EXT_NONE
 
 
-def new_group(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray, b0: int,
-              nl: int) -> np.ndarray:
-    """A group array (``G_*``) filled by ``fill_group``."""
+def new_group(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray, D: np.ndarray,
+              b0: int, nl: int) -> np.ndarray:
+    """A group array (``group.GROUP``) filled by ``fill_group``."""
     G = np.empty(G_ROWS * W)
-    fill_group(G, X, P, C, Rp, b0, nl)
+    fill_group(G, X, P, C, Rp, D, b0, nl)
     return G
 
 
 @jit
-def _run_group_of(g: int, G: np.ndarray, X: np.ndarray, P: np.ndarray, ctrl_kind: int,
-                  C: np.ndarray, ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
-                  ctrl_every: int, rec_every: int, limits: np.ndarray, rec_x: np.ndarray,
-                  rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
-                  summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
-                  n_rec: np.ndarray) -> None:
+def _run_group_of(g: int, G: np.ndarray, X: np.ndarray, P: np.ndarray, key: str,
+                  ctrl_kind: int, C: np.ndarray, ref_kind: int, Rp: np.ndarray,
+                  D: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
+                  limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
+                  rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
+                  status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
     # group g of the batch, flown in the thread's own group array G
     b0 = g * W
     nl = min(W, X.shape[0] - b0)
-    fill_group(G, X, P, C, Rp, b0, nl)
+    fill_group(G, X, P, C, Rp, D, b0, nl)
     for l in range(nl):
         n_rec[b0 + l] = 0
-    run_group(G, nl, b0, ctrl_kind, ref_kind, dt, 0, n_steps, True, ctrl_every, rec_every,
-              limits, X, rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec)
+    run_group(G, nl, b0, key, ctrl_kind, ref_kind, dt, 0, n_steps, True, ctrl_every,
+              rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary, status, steps,
+              n_rec)
 
 
 def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
-                       limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
-                       rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
-                       status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
+                       D: np.ndarray, limits: np.ndarray, rec_x: np.ndarray,
+                       rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
+                       summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                       n_rec: np.ndarray) -> None:
     """Raise ``ValueError`` unless the batch arrays have the shapes and types the kernels
     assume (they do no bounds checking)."""
     n = X.shape[0]
-    want = {"X": (X, (n, L.NX)), "P": (P, (n, L.NP)), "C": (C, (n, NC)),
-            "Rp": (Rp, (n, NRP)), "limits": (limits, (NLIM,)), "summary": (summary, (n, NSUM))}
+    want = {"X": (X, (n, L.NX)), "P": (P, (n, L.NP)), "C": (C, (n, L.NC)),
+            "Rp": (Rp, (n, L.NRP)), "D": (D, (n, L.NDP)), "limits": (limits, (NLIM,)),
+            "summary": (summary, (n, NSUM))}
     cap = rec_x.shape[1] if rec_x.ndim == 3 else -1
     want.update({"rec_x": (rec_x, (n, cap, L.NX)), "rec_u": (rec_u, (n, cap, L.NU)),
                  "rec_r": (rec_r, (n, cap, L.NR)), "rec_aux": (rec_aux, (n, cap, L.NAUX))})
@@ -392,42 +347,46 @@ def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarr
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _run_batch_parallel(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
-                        ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
-                        ctrl_every: int, rec_every: int, limits: np.ndarray,
-                        rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                        rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-                        steps: np.ndarray, n_rec: np.ndarray, n_workers: int) -> None:
+def _run_batch_parallel(X: np.ndarray, P: np.ndarray, key: str, ctrl_kind: int,
+                        C: np.ndarray, ref_kind: int, Rp: np.ndarray, D: np.ndarray,
+                        dt: float, n_steps: int, ctrl_every: int, rec_every: int,
+                        limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
+                        rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
+                        status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray,
+                        n_workers: int) -> None:
     # worker t flies groups t, t + n_workers, ... in one group array of its own (memory
     # stays bounded whatever the batch size)
+    numba.literally(key)
     n_groups = (X.shape[0] + W - 1) // W
     for t in numba.prange(n_workers):
         G = np.empty(G_ROWS * W)
         for g in range(t, n_groups, n_workers):
-            _run_group_of(g, G, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
-                          rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
-                          steps, n_rec)
+            _run_group_of(g, G, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
+                          ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
+                          summary, status, steps, n_rec)
 
 
 @jit_alloc
-def _run_batch_serial(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
-                      ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
+def _run_batch_serial(X: np.ndarray, P: np.ndarray, key: str, ctrl_kind: int, C: np.ndarray,
+                      ref_kind: int, Rp: np.ndarray, D: np.ndarray, dt: float, n_steps: int,
                       ctrl_every: int, rec_every: int, limits: np.ndarray,
                       rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
                       rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
                       steps: np.ndarray, n_rec: np.ndarray) -> None:
+    numba.literally(key)
     G = np.empty(G_ROWS * W)
     for g in range((X.shape[0] + W - 1) // W):
-        _run_group_of(g, G, X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
-                      rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status, steps,
-                      n_rec)
+        _run_group_of(g, G, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
+                      ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary,
+                      status, steps, n_rec)
 
 
 def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
               Rp: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
               limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
               rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-              steps: np.ndarray, n_rec: np.ndarray, parallel: bool = True) -> None:
+              steps: np.ndarray, n_rec: np.ndarray, parallel: bool = True,
+              D: np.ndarray | None = None) -> None:
     """Simulate every row of ``X`` (changed in place to the final states), groups of
     ``layout.LANES`` vehicles shared out among numba's threads (``parallel=False``, or a
     single group: on the calling thread; for a single group, handing the work to a worker
@@ -435,21 +394,25 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
     vehicle took anywhere from 1.3 to 5.6 ms here, on this thread 1.3 ms).
 
     Per-vehicle arrays have a leading batch axis; ``rec_*`` may have a zero-length sample
-    axis to keep only ``summary`` and the final states. ``summary`` is accumulated from
-    zero; ``status``, ``steps`` and ``n_rec`` are written.
+    axis to keep only ``summary`` and the final states. ``D``: disturbance parameters
+    ``(B, NDP)`` (default: none). ``summary`` is accumulated from zero; ``status``,
+    ``steps`` and ``n_rec`` are written.
     """
-    check_batch_arrays(X, P, C, Rp, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
-                       steps, n_rec)
+    if D is None:
+        D = np.zeros((X.shape[0], L.NDP))
+    check_batch_arrays(X, P, C, Rp, D, limits, rec_x, rec_u, rec_r, rec_aux, summary,
+                       status, steps, n_rec)
     if ctrl_every < 1 or rec_every < 0 or n_steps < 0:
         raise ValueError("ctrl_every must be >= 1, rec_every >= 0 and n_steps >= 0")
     summary[:] = 0.0
+    key = kernel_key()
     n_workers = min(numba.get_num_threads(), (X.shape[0] + W - 1) // W)
     if parallel and n_workers > 1:
-        _run_batch_parallel(X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
-                            rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
-                            steps, n_rec, n_workers)
+        _run_batch_parallel(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
+                            ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
+                            summary, status, steps, n_rec, n_workers)
     else:
-        _run_batch_serial(X, P, ctrl_kind, C, ref_kind, Rp, dt, n_steps, ctrl_every,
+        _run_batch_serial(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps, ctrl_every,
                           rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
                           steps, n_rec)
 
@@ -458,7 +421,8 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
                     ref_kind: int, Rp: np.ndarray, dt: float, n_steps: int,
                     ctrl_every: int, rec_every: int, limits: np.ndarray,
                     rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                    rec_aux: np.ndarray, summary: np.ndarray) -> tuple[int, int, int]:
+                    rec_aux: np.ndarray, summary: np.ndarray,
+                    D: np.ndarray | None = None) -> tuple[int, int, int]:
     """Simulate one vehicle from state ``x`` (changed in place to the final state): a batch
     of one (``run_batch``) on 1-D arrays (of any layout; ``rec_u``, ``rec_r``, ``rec_aux`` at
     least as long as ``rec_x``).
@@ -481,10 +445,46 @@ def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
 
     run_batch(X, rows(P), ctrl_kind, rows(C), ref_kind, rows(Rp), dt, n_steps, ctrl_every,
               rec_every, np.ascontiguousarray(limits, dtype=np.float64), *rec, S, status,
-              steps, n_rec)
+              steps, n_rec, D=None if D is None else rows(D))
     x[:] = X[0]
     summary[:] = S[0]
     for a, r in zip((rec_x, rec_u, rec_r, rec_aux), rec):
         if not np.shares_memory(a, r):
             a[:cap] = r[0]
     return int(status[0]), int(steps[0]), int(n_rec[0])
+
+
+# --- stepping groups from outside: controllers in Python, environments -------------------
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def advance_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: int,
+                   ref_kind: int, dt: float, k0: int, k1: int, last: bool, ctrl_every: int,
+                   rec_every: int, limits: np.ndarray, X: np.ndarray, rec_x: np.ndarray,
+                   rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
+                   summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                   n_rec: np.ndarray) -> None:
+    """Steps ``k0 .. k1`` of every group array ``Gs[g]`` (``nls[g]`` vehicles, batch
+    indices from ``g * LANES``), the groups shared out among numba's threads; each group
+    as ``run_group`` (``last``: ``k1`` ends the run)."""
+    numba.literally(key)
+    for g in numba.prange(Gs.shape[0]):
+        run_group(Gs[g], nls[g], g * W, key, ctrl_kind, ref_kind, dt, k0, k1, last,
+                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary,
+                  status, steps, n_rec)
+
+
+@jit
+def observe_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ref_kind: int,
+                   t: float) -> None:
+    """For every vehicle of group arrays ``Gs``: its reference at time ``t`` (s) into rows
+    ``G_R`` and its Euler angles and Euler rates (``attitude_state``) into rows ``G_OBS``,
+    what a controller outside the kernel observes."""
+    numba.literally(key)
+    for g in range(Gs.shape[0]):
+        G = Gs[g]
+        for l in range(nls[g]):
+            reference_step(key, ref_kind, t, G, l, G_RP, G_R)
+            phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, G_X, G_P)
+            G[at(G_OBS, l)], G[at(G_OBS + 1, l)], G[at(G_OBS + 2, l)] = phi, theta, psi
+            G[at(G_OBS + 3, l)], G[at(G_OBS + 4, l)] = dphi, dtheta
+            G[at(G_OBS + 5, l)] = dpsi

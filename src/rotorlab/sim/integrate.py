@@ -17,9 +17,9 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline
 from ..group import at, store_rows
-from ..models.dynamics import (NACTION, actuator_wrench, actuators_frozen,
-                               one_vehicle_group, rigid_body_derivative, tilt_sincos,
-                               tilt_sincos_fixup)
+from ..group import NACTION
+from ..models.dynamics import (ONE, actuator_wrench, actuators_frozen, one_vehicle_group,
+                               rigid_body_derivative, tilt_sincos, tilt_sincos_fixup)
 
 
 
@@ -45,11 +45,12 @@ def _stage_state(G: np.ndarray, nl: int, x: int, k: int, h: float, tmp: int,
 
 
 @jit_inline
-def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int, k2: int,
-              k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
+def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, ext: int, k1: int,
+              k2: int, k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
               small_angle_possible: bool) -> None:
     """Advance lanes ``0:nl`` of group array ``G`` by ``dt`` seconds: state rows ``x`` (in
-    place), command ``u``, parameters ``p``; ``k1..k4``, ``tmp`` (``NX`` rows each),
+    place), command ``u``, parameters ``p``, external wrench ``ext`` (held over the step;
+    ``layout.EXTERNAL``); ``k1..k4``, ``tmp`` (``NX`` rows each),
     ``trig`` (8) and ``w`` (``NACTION``) are scratch.
 
     ``frozen`` and ``small_angle_possible`` are compile-time constants (``rk4_group``
@@ -61,22 +62,22 @@ def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int
     n = L.RIGID_END if frozen else L.NX
     _action(G, nl, x, u, p, k1, trig, w)
     for l in range(nl):
-        rigid_body_derivative(G, l, x, p, w, k1, small_angle_possible)
+        rigid_body_derivative(G, l, x, p, w, ext, k1, small_angle_possible)
     _stage_state(G, nl, x, k1, 0.5 * dt, tmp, n)
     if not frozen:
         _action(G, nl, tmp, u, p, k2, trig, w)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, k2, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k2, small_angle_possible)
     _stage_state(G, nl, x, k2, 0.5 * dt, tmp, n)
     if not frozen:
         _action(G, nl, tmp, u, p, k3, trig, w)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, k3, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k3, small_angle_possible)
     _stage_state(G, nl, x, k3, dt, tmp, n)
     if not frozen:
         _action(G, nl, tmp, u, p, k4, trig, w)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, k4, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k4, small_angle_possible)
     for i in range(n):
         for l in range(nl):
             G[at(x + i, l)] += dt / 6.0 * (G[at(k1 + i, l)] + 2.0 * G[at(k2 + i, l)]
@@ -105,29 +106,36 @@ def group_flags(G: np.ndarray, nl: int, p: int) -> tuple[bool, bool]:
 
 
 @jit_inline
-def rk4_group(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, k1: int, k2: int,
-              k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
+def rk4_group(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, ext: int, k1: int,
+              k2: int, k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
               small: bool) -> None:
     """``rk4_lanes`` with its compile-time options chosen from the runtime ``frozen`` and
     ``small`` (``group_flags``)."""
     if frozen:
         if small:
-            rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, True, True)
+            rk4_lanes(G, nl, dt, x, u, p, ext, k1, k2, k3, k4, tmp, trig, w, True, True)
         else:
-            rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, True, False)
+            rk4_lanes(G, nl, dt, x, u, p, ext, k1, k2, k3, k4, tmp, trig, w, True, False)
     elif small:
-        rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, False, True)
+        rk4_lanes(G, nl, dt, x, u, p, ext, k1, k2, k3, k4, tmp, trig, w, False, True)
     else:
-        rk4_lanes(G, nl, dt, x, u, p, k1, k2, k3, k4, tmp, trig, w, False, False)
+        rk4_lanes(G, nl, dt, x, u, p, ext, k1, k2, k3, k4, tmp, trig, w, False, False)
 
 
-# a lone vehicle in a group of one lane (rows of one_vehicle_group, then the scratch)
-_X, _U, _P = 0, L.NX, L.NX + L.NU
-_K1 = _P + L.NP
-_K2, _K3, _K4, _T = _K1 + L.NX, _K1 + 2 * L.NX, _K1 + 3 * L.NX, _K1 + 4 * L.NX
-_TRIG = _T + L.NX
-_WR = _TRIG + 8
-_ROWS = _WR + NACTION
+# a lone vehicle in a group of one lane: the rows of models.dynamics.ONE (state, command,
+# parameters, external wrench), then the RK4 scratch
+_ONE = ONE.regions
+_X, _U, _P, _EXT = (_ONE["state"].start, _ONE["command"].start, _ONE["params"].start,
+                    _ONE["external_wrench"].start)
+STEP = L.Layout("rk4_one_vehicle", start=_ONE["external_wrench"].stop)
+_K1 = STEP.add("k1", L.NX)
+_K2 = STEP.add("k2", L.NX)
+_K3 = STEP.add("k3", L.NX)
+_K4 = STEP.add("k4", L.NX)
+_T = STEP.add("stage_state", L.NX)
+_TRIG = STEP.add("tilt_trig", 2 * L.NROTORS)
+_WR = STEP.add("rotor_action", NACTION)
+_ROWS = STEP.size
 
 
 @jit_alloc
@@ -136,7 +144,7 @@ def rk4_step(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float) -> None:
     (see ``rk4_lanes``)."""
     G = one_vehicle_group(x, u, P, _ROWS)
     frozen, small = group_flags(G, 1, _P)
-    rk4_group(G, 1, dt, _X, _U, _P, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
+    rk4_group(G, 1, dt, _X, _U, _P, _EXT, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
     store_rows(G, 0, _X, x)
 
 
@@ -147,7 +155,7 @@ def _integrate(x: np.ndarray, u: np.ndarray, P: np.ndarray, dt: float,
     frozen, small = group_flags(G, 1, _P)
     out[0] = x
     for k in range(1, out.shape[0]):
-        rk4_group(G, 1, dt, _X, _U, _P, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
+        rk4_group(G, 1, dt, _X, _U, _P, _EXT, _K1, _K2, _K3, _K4, _T, _TRIG, _WR, frozen, small)
         store_rows(G, 0, _X, out[k])
 
 

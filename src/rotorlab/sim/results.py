@@ -11,7 +11,7 @@ import numpy as np
 from .. import layout as L
 from ..frames import quat_to_euler
 from ..scenarios.scenario import Scenario
-from .closed_loop import S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES
+from ..layout import S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES
 
 
 class Status(enum.Enum):
@@ -33,12 +33,17 @@ class Status(enum.Enum):
 
 _STATUS_CODES = {0: Status.OK, 1: Status.NONFINITE, 2: Status.ROTOR_OVERSPEED, 3: Status.FLIP}
 
-AUX_NAMES = {
-    "smc": ("S_phi", "S_theta", "S_psi", "S_x", "S_y", "S_z", "lyapunov_V", "alloc_flags"),
-    "lqr": ("Fx_cmd", "Fy_cmd", "Fz_cmd", "Mx_cmd", "My_cmd", "Mz_cmd", "alloc_flags",
-            "unused"),
-}
-"""Names of the controller diagnostics columns (body wrench in FRD, N and N m)."""
+class _AuxNames:
+    """Names of each registered controller's diagnostics columns, by its TOML type name
+    (what the controller's plug-in declares)."""
+
+    def __getitem__(self, name: str) -> tuple[str, ...]:
+        from ..control.base import CONTROLLERS
+
+        return CONTROLLERS.get(name).aux_names
+
+
+AUX_NAMES = _AuxNames()
 
 
 @dataclass

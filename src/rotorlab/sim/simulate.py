@@ -1,20 +1,34 @@
-"""One narrow entry point, :func:`simulate`, and the result object it returns."""
+"""One narrow entry point, :func:`simulate`: a vehicle, a controller and a reference in, a
+:class:`~rotorlab.sim.results.SimResult` out.
+
+``simulate(vehicle, controller, reference, *, model=..., initial=..., duration=..., ...)``
+builds the :class:`~rotorlab.scenarios.objects.Scenario` that a scenario file resolves into
+and runs it; ``simulate(scenario)`` runs one already built (``load_scenario``). The
+controller is the config of a registered controller (``LQRConfig()``, ``SMCConfig()``, ...)
+or any Python callable ``controller(t, obs) -> command`` (``sim.external``).
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from .. import layout as L
-from ..references import REFERENCE_KINDS
-from ..scenarios.scenario import Scenario
-from .results import _STATUS_CODES, AUX_NAMES, SimResult, Status
-from .closed_loop import (CONTROLLER_KINDS, LIM_FLIP_COS, LIM_OVERSPEED_FAILS,
-                          LIM_SUMMARY_EVERY, NLIM, NSUM, check_batch_arrays, new_group,
-                          run_group)
+from ..control.base import CONTROLLERS
+from ..control.external import External
+from ..layout import LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM, NSUM
+from ..references.base import REFERENCES
+from ..scenarios.objects import Scenario
+from .closed_loop import check_batch_arrays, new_group, run_group
+from .dispatch import kernel_key
+from .external import fly_external, load_entry_point
+from .results import _STATUS_CODES, SimResult, Status
+
+_PARTS = tuple(f.name for f in dataclasses.fields(Scenario))
 
 
 def _progress_bar(total: int) -> Callable[[int], None]:
@@ -29,7 +43,7 @@ def _progress_bar(total: int) -> Callable[[int], None]:
 
 
 def limits_vector(sc: Scenario) -> np.ndarray:
-    """The closed loop's limits vector (``closed_loop.LIM_*``) of a scenario. Summary values
+    """The closed loop's limits vector (``layout.LIMITS``) of a scenario. Summary values
     are sampled at the recording period, on a controller update."""
     limits = np.zeros(NLIM)
     limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
@@ -39,50 +53,99 @@ def limits_vector(sc: Scenario) -> np.ndarray:
     return limits
 
 
-def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
-    """Run a scenario in closed loop and return its recorded result.
+def is_callable_controller(controller: Any) -> bool:
+    """True for a user's Python controller (not the config of a registered one)."""
+    return callable(controller) and not any(type(controller) is s.config
+                                            for s in CONTROLLERS)
 
-    ``progress``: show a progress bar (default: when stdout is a terminal). A failing run
-    keeps everything it computed up to and including the failing state.
+
+def make_scenario(first: Any, controller: Any = None, reference: Any = None,
+                  **parts: Any) -> tuple[Scenario, Callable[..., Any] | None]:
+    """The scenario of ``simulate``'s arguments, and the Python controller if one is
+    given (its scenario's controller is then ``External``)."""
+    unknown = sorted(set(parts) - set(_PARTS))
+    if unknown:
+        raise TypeError(f"unknown argument(s): {', '.join(unknown)}")
+    fn = None
+    if controller is not None and is_callable_controller(controller):
+        fn, controller = controller, External()
+    given = {k: v for k, v in (("controller", controller), ("reference", reference),
+                               *parts.items()) if v is not None}
+    if isinstance(first, Scenario):
+        sc = dataclasses.replace(first, **given) if given else first
+    else:
+        if controller is None or reference is None:
+            raise TypeError("simulate(vehicle, controller, reference, ...) needs all three")
+        sc = Scenario(vehicle=first, **given)
+    if fn is None and isinstance(sc.controller, External):
+        if not sc.controller.entry_point:
+            raise TypeError("an External controller needs the callable: pass it as the "
+                            "controller, or name it by controller.entry_point")
+        fn = load_entry_point(sc.controller.entry_point)
+    return sc, fn
+
+
+def simulate(first: Any, controller: Any = None, reference: Any = None, *,
+             progress: bool | None = None, **parts: Any) -> SimResult:
+    """Fly one vehicle in closed loop and return its recorded result.
+
+    Args:
+        first: a ``VehicleParams`` (``load_preset("paper2")``), or a whole ``Scenario``.
+        controller: a registered controller's config (``LQRConfig()``, ``SMCConfig()``) or
+            a callable ``controller(t, obs) -> command`` (``sim.external``).
+        reference: a registered reference's config (``Setpoint(position=...)``,
+            ``Circle(...)``, ...).
+        progress: show a progress bar (default: when stdout is a terminal).
+        **parts: keyword-only, any other part of a ``Scenario``: ``model``,
+            ``disturbances``, ``initial``, ``duration`` (s), ``dt`` (s), ``control_rate``
+            (Hz), ``limits``, ``metrics``, ``output``, ``name``, ... (with a scenario as
+            ``first``, these replace its own).
+
+    A failing run keeps everything it computed up to and including the failing state, and
+    its ``status`` says why.
     """
-    sc = scenario
-    kind = CONTROLLER_KINDS[sc.controller_kind]
-    ref_kind = REFERENCE_KINDS[sc.reference_kind]
+    sc, fn = make_scenario(first, controller, reference, **parts)
+    kind = CONTROLLERS.code(sc.controller_kind)
+    ref_kind = REFERENCES.code(sc.reference_kind)
     n_steps = sc.n_steps
     cap = n_steps // sc.sample_every + 2
     # a batch of one vehicle, flown as a group of one lane
     X = sc.x0.copy()[None]
     P = sc.params[None]
-    C = sc.controller.pack(sc.params)[None]
-    Rp = np.ascontiguousarray(sc.reference, dtype=np.float64)[None]
-    rec_x = np.zeros((1, cap, L.NX))
-    rec_u = np.zeros((1, cap, L.NU))
-    rec_r = np.zeros((1, cap, L.NR))
-    rec_aux = np.zeros((1, cap, L.NAUX))
+    C = sc.controller_vector()[None]
+    Rp = sc.reference_params[None]
+    D = sc.disturbance_params[None]
+    rec = tuple(np.zeros((1, cap, m)) for m in (L.NX, L.NU, L.NR, L.NAUX))
     limits = limits_vector(sc)
     summary = np.zeros((1, NSUM))
     status = np.zeros(1, dtype=np.int64)
     steps = np.zeros(1, dtype=np.int64)
     n_rec = np.zeros(1, dtype=np.int64)
-    check_batch_arrays(X, P, C, Rp, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
-                       steps, n_rec)
-    G = new_group(X, P, C, Rp, 0, 1)
+    check_batch_arrays(X, P, C, Rp, D, limits, *rec, summary, status, steps, n_rec)
     if progress is None:
         progress = sys.stdout.isatty()
-    chunk = n_steps
-    if progress:
-        chunk = max(sc.control_every, (n_steps // 50) // sc.control_every * sc.control_every)
     show = _progress_bar(n_steps) if progress else None
-    k = 0
-    while True:
-        end = min(k + chunk, n_steps)
-        k = run_group(G, 1, 0, kind, ref_kind, sc.dt, k, end, end == n_steps,
-                      sc.control_every, sc.sample_every, limits, X, rec_x, rec_u, rec_r,
-                      rec_aux, summary, status, steps, n_rec)
-        if show is not None:
-            show(k)
-        if status[0] != 0 or k >= n_steps:
-            break
+    if fn is not None:
+        fly_external(fn, X, P, C, Rp, D, ref_kind, sc.dt, n_steps, sc.control_every,
+                     sc.sample_every, limits, rec, summary, status, steps, n_rec, True, show)
+        k = int(steps[0])
+    else:
+        G = new_group(X, P, C, Rp, D, 0, 1)
+        key = kernel_key()
+        chunk = n_steps
+        if progress:
+            chunk = max(sc.control_every,
+                        (n_steps // 50) // sc.control_every * sc.control_every)
+        k = 0
+        while True:
+            end = min(k + chunk, n_steps)
+            k = run_group(G, 1, 0, key, kind, ref_kind, sc.dt, k, end, end == n_steps,
+                          sc.control_every, sc.sample_every, limits, X, *rec, summary,
+                          status, steps, n_rec)
+            if show is not None:
+                show(k)
+            if status[0] != 0 or k >= n_steps:
+                break
     code, n = int(status[0]), int(n_rec[0])
     status_ = _STATUS_CODES[code]
     t = np.empty(n)
@@ -92,6 +155,7 @@ def simulate(scenario: Scenario, *, progress: bool | None = None) -> SimResult:
         t[-1] = k * sc.dt
     message = (status_.value if status_ is Status.OK
                else f"at t = {k * sc.dt:.4f} s: {status_.value}")
-    return SimResult(t=t, x=rec_x[0, :n], u=rec_u[0, :n], r=rec_r[0, :n],
-                     aux=rec_aux[0, :n], status=status_, message=message, scenario=sc,
-                     steps=k, summary=summary[0])
+    rx, ru, rr, ra = rec
+    return SimResult(t=t, x=rx[0, :n], u=ru[0, :n], r=rr[0, :n], aux=ra[0, :n],
+                     status=status_, message=message, scenario=sc, steps=k,
+                     summary=summary[0])

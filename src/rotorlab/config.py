@@ -1,0 +1,181 @@
+"""Config dataclasses to and from TOML tables, by one set of rules.
+
+Every plug-in's config (and the model options) is a frozen dataclass that validates itself
+in ``__post_init__``. Its TOML table is derived from its fields:
+
+* a ``float``/``int``/``bool``/``str`` field is a key of the same name;
+* a field with ``metadata={"deg": True}`` holds radians and is written in degrees under
+  the key ``<name>_deg`` (files use degrees only where a key says ``_deg``);
+* a ``tuple[float, ...]`` field is a list of numbers; a field whose type is another config
+  dataclass is a sub-table;
+* ``metadata={"unit": ..., "doc": ...}`` documents the key.
+
+``from_table`` rejects unknown keys, checks types, and reports any problem, including those
+found by ``__post_init__``, as a ``ConfigError`` naming the file and the dotted key, so the
+Python path and the TOML path give the same one-line error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import types
+import typing
+from typing import Any, Mapping
+
+from .errors import ConfigError
+
+
+def toml_key(f: dataclasses.Field) -> str:  # type: ignore[type-arg]
+    """The TOML key of field ``f``."""
+    return f.name + "_deg" if f.metadata.get("deg") else f.name
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _is_config(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _number(src: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise ConfigError(src, key, f"must be a number, got {v!r}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise ConfigError(src, key, "is too large for a 64-bit float") from None
+    if not math.isfinite(x):
+        raise ConfigError(src, key, f"must be finite, got {v!r}")
+    return x
+
+
+def _value(src: str, key: str, tp: Any, v: Any, deg: bool, allow_inf: bool = False) -> Any:
+    origin = typing.get_origin(tp)
+    if tp is bool:
+        if not isinstance(v, bool):
+            raise ConfigError(src, key, f"must be true or false, got {v!r}")
+        return v
+    if tp is str:
+        if not isinstance(v, str):
+            raise ConfigError(src, key, f"must be a string, got {v!r}")
+        return v
+    if tp is int:
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+            raise ConfigError(src, key, f"must be a whole number, got {v!r}")
+        return int(v)
+    if tp is float:
+        if isinstance(v, float) and v == math.inf and allow_inf:
+            return v
+        x = _number(src, key, v)
+        return math.radians(x) if deg else x
+    if origin is tuple and typing.get_args(tp)[:1] == (str,):
+        if not isinstance(v, list) or not all(isinstance(e, str) for e in v):
+            raise ConfigError(src, key, f"must be a list of strings, got {v!r}")
+        return tuple(v)
+    if origin is tuple:
+        if not isinstance(v, list):
+            raise ConfigError(src, key, f"must be a list of numbers, got {v!r}")
+        xs = tuple(_number(src, f"{key}[{i}]", e) for i, e in enumerate(v))
+        return tuple(math.radians(x) for x in xs) if deg else xs
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        for a in args:     # the member the value's own type names, else the first
+            if (a is str and isinstance(v, str)) or (a in (int, float) and isinstance(
+                    v, numbers.Real) and not isinstance(v, bool)):
+                return _value(src, key, a, v, deg, allow_inf)
+        return _value(src, key, args[0], v, deg, allow_inf)
+    raise TypeError(f"no TOML rule for a field of type {tp!r}")
+
+
+def from_table(cls: type, table: Mapping[str, Any], src: str, prefix: str = "",
+               skip: tuple[str, ...] = (), base: Any = None) -> Any:
+    """An instance of config dataclass ``cls`` from a TOML table; keys in ``skip`` (e.g.
+    ``type``) are allowed and ignored; missing keys take ``base``'s values when given, else
+    the field's default (a sub-table overrides the keys it names of the field's default)."""
+    hints = _hints(cls)
+    fields = {toml_key(f): f for f in dataclasses.fields(cls) if f.init}
+    for k in table:
+        if k not in fields and k not in skip:
+            raise ConfigError(src, prefix + k, "unknown key (allowed: "
+                              f"{', '.join(list(skip) + list(fields))})")
+    kwargs = {}
+    for key, f in fields.items():
+        tp = hints[f.name]
+        if key in table and _is_config(tp):
+            if not isinstance(table[key], Mapping):
+                raise ConfigError(src, prefix + key, "must be a table")
+            sub_base = getattr(base, f.name) if base is not None else (
+                f.default if f.default is not dataclasses.MISSING else None)
+            kwargs[f.name] = from_table(tp, table[key], src, prefix + key + ".",
+                                        base=sub_base)
+        elif key in table:
+            kwargs[f.name] = _value(src, prefix + key, tp, table[key],
+                                    bool(f.metadata.get("deg")),
+                                    bool(f.metadata.get("allow_inf")))
+        elif base is not None:
+            kwargs[f.name] = getattr(base, f.name)
+        elif (f.default is dataclasses.MISSING
+              and f.default_factory is dataclasses.MISSING):  # type: ignore[misc]
+            raise ConfigError(src, prefix + key, "missing key")
+    try:
+        return cls(**kwargs)
+    except ConfigError as e:
+        key = e.key
+        for f in dataclasses.fields(cls):
+            if e.key == f.name or e.key.startswith(f.name + "["):
+                key = toml_key(f) + e.key[len(f.name):]
+        if e.source == cls.__name__:        # found by cls.__post_init__
+            raise ConfigError(src, prefix + key, e.problem) from None
+        raise
+
+
+def degrees_exact(rad: float) -> float:
+    """Degrees of ``rad`` written with the fewest digits that read back (``radians``) to
+    exactly ``rad``: 30.0 rather than 29.999999999999996."""
+    d = math.degrees(rad)
+    for digits in range(16):
+        c = round(d, digits)
+        if math.radians(c) == rad:
+            return c
+    return d
+
+
+def to_table(obj: Any) -> dict[str, Any]:
+    """The TOML table of a config dataclass (every field, defaults included)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        if not f.init:
+            continue
+        v = getattr(obj, f.name)
+        deg = bool(f.metadata.get("deg"))
+        if dataclasses.is_dataclass(v):
+            out[toml_key(f)] = to_table(v)
+        elif isinstance(v, tuple) and all(isinstance(e, str) for e in v):
+            out[toml_key(f)] = list(v)
+        elif isinstance(v, tuple):
+            out[toml_key(f)] = [degrees_exact(x) if deg else float(x) for x in v]
+        elif v is None:
+            continue
+        elif isinstance(v, float) and deg:
+            out[toml_key(f)] = degrees_exact(v)
+        else:
+            out[toml_key(f)] = v
+    return out
+
+
+def describe(cls: type) -> list[dict[str, Any]]:
+    """Every key of ``cls``'s table: name, type, unit, default and doc (for the docs)."""
+    hints = _hints(cls)
+    rows = []
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        default = (f.default if f.default is not dataclasses.MISSING else None)
+        rows.append({"key": toml_key(f), "type": getattr(hints[f.name], "__name__",
+                                                          str(hints[f.name])),
+                     "unit": "deg" if f.metadata.get("deg") else f.metadata.get("unit", ""),
+                     "default": default, "doc": f.metadata.get("doc", "")})
+    return rows

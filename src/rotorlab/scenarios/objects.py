@@ -1,0 +1,325 @@
+"""What a run is made of, as validated, frozen objects: the :class:`Scenario` and its parts
+(:class:`Initial`, :class:`Limits`, :class:`Metrics`, :class:`Output`).
+
+A scenario file resolves into exactly these objects (``scenario.resolve``), and
+``rotorlab.simulate(vehicle, controller, reference, ...)`` builds the same ones from
+Python: there is one path into a run. Each object checks itself in ``__post_init__`` and
+raises a one-line ``ConfigError`` naming the class (or, from a file, the file) and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import layout as L
+from ..control.base import ControllerSpec
+from ..control.base import spec_of as controller_spec
+from ..disturbances.base import pack_disturbances
+from ..errors import ConfigError
+from ..params import ModelOptions, VehicleParams, pack
+from ..references.base import ReferenceSpec
+from ..references.base import spec_of as reference_spec
+from ..validation import check_choice, check_real, check_vector
+
+
+@dataclass(frozen=True)
+class Initial:
+    """The initial state.
+
+    Attributes:
+        position: m, world NED.  velocity: m/s, world NED.
+        attitude: Euler ZYX ``[phi, theta, psi]``, rad (``attitude_deg`` in files).
+        body_rates: ``[p, q, r]``, rad/s, body FRD.
+        rotor_speed: rad/s for every rotor, or ``"hover"``: the speed at which four vertical
+            rotors carry the weight.
+        tilt: tilt of each rotor, rad (``tilt_deg`` in files).
+    """
+
+    position: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata={"unit": "m"})
+    velocity: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata={"unit": "m/s"})
+    attitude: tuple[float, ...] = field(default=(0.0, 0.0, 0.0), metadata={"deg": True})
+    body_rates: tuple[float, ...] = field(default=(0.0, 0.0, 0.0),
+                                          metadata={"unit": "rad/s"})
+    rotor_speed: float | str = field(default="hover", metadata={"unit": "rad/s"})
+    tilt: tuple[float, ...] = field(default=(0.0,) * L.NROTORS, metadata={"deg": True})
+
+    def __post_init__(self) -> None:
+        n = "Initial"
+        for k in ("position", "velocity", "attitude", "body_rates"):
+            object.__setattr__(self, k, check_vector(n, k, getattr(self, k), 3))
+        object.__setattr__(self, "tilt", check_vector(n, "tilt", self.tilt, L.NROTORS))
+        if isinstance(self.rotor_speed, str):
+            check_choice(n, "rotor_speed", self.rotor_speed, ("hover",))
+        else:
+            object.__setattr__(self, "rotor_speed", check_real(n, "rotor_speed",
+                                                               self.rotor_speed,
+                                                               nonneg=True))
+
+    def state(self, vehicle: VehicleParams) -> np.ndarray:
+        """The state vector (``layout.STATE``) of ``vehicle`` starting here."""
+        from ..frames import euler_to_quat
+
+        x = np.zeros(L.NX)
+        x[L.PX:L.PX + 3] = self.position
+        x[L.VX:L.VX + 3] = self.velocity
+        x[L.QW:L.QZ + 1] = euler_to_quat(*self.attitude)
+        x[L.WX:L.WX + 3] = self.body_rates
+        if self.rotor_speed == "hover":
+            x[L.ROTOR0:L.ROTOR0 + L.NROTORS] = vehicle.hover_rotor_speed
+        else:
+            if float(self.rotor_speed) > vehicle.rotor_speed_max:
+                raise ConfigError("Initial", "rotor_speed", "above the vehicle's "
+                                  f"rotor_speed_max ({vehicle.rotor_speed_max:g} rad/s)")
+            x[L.ROTOR0:L.ROTOR0 + L.NROTORS] = float(self.rotor_speed)
+        if np.any(np.abs(self.tilt) > vehicle.tilt_max + 1e-12):
+            raise ConfigError("Initial", "tilt", "beyond the vehicle's tilt_max "
+                              f"({math.degrees(vehicle.tilt_max):g} deg)")
+        x[L.TILT0:L.TILT0 + L.NROTORS] = self.tilt
+        return x
+
+
+@dataclass(frozen=True)
+class Limits:
+    """When a run fails.
+
+    Attributes:
+        flip: largest tilt of body z from world z before the run fails, rad (``flip_deg``).
+        rotor_saturation: ``"clip"`` (a rotor command above the limit is clipped) or
+            ``"fail"`` (it ends the run with status ``rotor_overspeed``).
+    """
+
+    flip: float = field(default=math.radians(120.0), metadata={"deg": True})
+    rotor_saturation: str = field(default="clip", metadata={"doc": "clip or fail"})
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "flip", check_real("Limits", "flip", self.flip,
+                                                    positive=True))
+        check_choice("Limits", "rotor_saturation", self.rotor_saturation, ("clip", "fail"))
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """How a run is scored.
+
+    Attributes:
+        tracking_start: start of the tracking phase for the RMSE, s (default: the
+            reference's ``t_start`` when it moves continuously, else no tracking phase).
+        settle_band: settling band as a fraction of the step size.
+    """
+
+    tracking_start: float | None = field(default=None, metadata={"unit": "s"})
+    settle_band: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.tracking_start is not None:
+            object.__setattr__(self, "tracking_start", check_real(
+                "Metrics", "tracking_start", self.tracking_start, nonneg=True))
+        object.__setattr__(self, "settle_band", check_real("Metrics", "settle_band",
+                                                           self.settle_band, positive=True))
+
+
+@dataclass(frozen=True)
+class Output:
+    """What a run records.
+
+    Attributes:
+        sample_period: time between recorded samples, s (a whole multiple of ``dt``;
+            default: the multiple of ``dt`` nearest 5 ms).
+    """
+
+    sample_period: float | None = field(default=None, metadata={"unit": "s"})
+
+    def __post_init__(self) -> None:
+        if self.sample_period is not None:
+            object.__setattr__(self, "sample_period", check_real(
+                "Output", "sample_period", self.sample_period, positive=True))
+
+
+def steps_of(owner: str, key: str, period: float, dt: float) -> int:
+    """``period / dt`` when it is a whole number >= 1, else a ``ConfigError``."""
+    n = period / dt
+    if not math.isfinite(n) or abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+        raise ConfigError(owner, key, f"must be a whole multiple of dt = {dt:g} s")
+    return int(round(n))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One run, fully resolved: vehicle, model, controller, reference, disturbances, initial
+    state, timing, limits, metrics and output.
+
+    Attributes:
+        vehicle: the plant's parameters.  model: which terms the plant includes.
+        controller: the config of a registered controller (e.g. ``LQRConfig``).
+        reference: the config of a registered reference (e.g. ``Setpoint``).
+        disturbances: configs of registered disturbances (at most one of each kind).
+        initial: the initial state.
+        duration: simulated time, s.  dt: plant step, s.
+        control_rate: controller updates per second, Hz (default ``1 / dt``); the command
+            is held between updates.
+        limits, metrics, output: see those classes.
+        name, description, notes: identification.
+        vehicle_source: the preset the vehicle came from (a name or a path; empty for a
+            vehicle built in Python), for writing ``scenario.toml``.
+    """
+
+    vehicle: VehicleParams
+    controller: Any
+    reference: Any
+    model: ModelOptions = field(default_factory=ModelOptions)
+    disturbances: tuple[Any, ...] = ()
+    initial: Initial = field(default_factory=Initial)
+    duration: float = 10.0
+    dt: float = 1e-3
+    control_rate: float | None = None
+    limits: Limits = field(default_factory=Limits)
+    metrics: Metrics = field(default_factory=Metrics)
+    output: Output = field(default_factory=Output)
+    name: str = "custom"
+    description: str = ""
+    notes: str = ""
+    vehicle_source: str = ""
+
+    def __post_init__(self) -> None:
+        n = "Scenario"
+        for k, cls in (("vehicle", VehicleParams), ("model", ModelOptions),
+                       ("initial", Initial), ("limits", Limits), ("metrics", Metrics),
+                       ("output", Output)):
+            if not isinstance(getattr(self, k), cls):
+                raise ConfigError(n, k, f"must be a {cls.__name__}, got "
+                                  f"{type(getattr(self, k)).__name__}")
+        for k in ("name", "description", "notes", "vehicle_source"):
+            if not isinstance(getattr(self, k), str):
+                raise ConfigError(n, k, "must be a string")
+        spec = controller_spec(self.controller)
+        spec.check_vehicle(self.vehicle, n, "controller")
+        if spec.check is not None:
+            spec.check(self.controller, self.vehicle)
+        reference_spec(self.reference)
+        dist = tuple(self.disturbances) if not isinstance(self.disturbances, tuple) else (
+            self.disturbances)
+        object.__setattr__(self, "disturbances", dist)
+        pack_disturbances(dist, n)
+        if self.model.rotor_model == "dc_motor" and self.vehicle.motor is None:
+            raise ConfigError(n, "model.rotor_model",
+                              f"the vehicle {self.vehicle.name} has no motor constants")
+        duration = check_real(n, "duration", self.duration, positive=True)
+        dt = check_real(n, "dt", self.dt, positive=True)
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "dt", dt)
+        if dt > duration:
+            raise ConfigError(n, "dt", "is longer than the duration")
+        rate = 1.0 / dt if self.control_rate is None else check_real(
+            n, "control_rate", self.control_rate, positive=True)
+        object.__setattr__(self, "control_rate", rate)
+        steps_of(n, "control_rate", 1.0 / rate, dt)
+        steps = duration / dt
+        if abs(steps - round(steps)) > 1e-6 * steps:
+            raise ConfigError(n, "duration", f"must be a whole multiple of dt = {dt:g} s")
+        every = steps_of(n, "output.sample_period", self.sample_period, dt)
+        if round(steps) % every:
+            raise ConfigError(n, "output.sample_period",
+                              f"must divide the duration {duration:g} s into whole samples")
+        self.initial.state(self.vehicle)    # rotor speed and tilts within the limits
+
+    # --- what the kernels take -----------------------------------------------------------
+    @property
+    def controller_spec(self) -> ControllerSpec:
+        """The controller's plug-in declaration."""
+        return controller_spec(self.controller)
+
+    @property
+    def reference_spec(self) -> ReferenceSpec:
+        """The reference's plug-in declaration."""
+        return reference_spec(self.reference)
+
+    @property
+    def controller_kind(self) -> str:
+        """The controller's TOML type name."""
+        return self.controller_spec.name
+
+    @property
+    def reference_kind(self) -> str:
+        """The reference's TOML type name."""
+        return self.reference_spec.name
+
+    @property
+    def params(self) -> np.ndarray:
+        """Packed parameter vector of the vehicle and model (``layout.PARAMS``)."""
+        return pack(self.vehicle, self.model)
+
+    @property
+    def reference_params(self) -> np.ndarray:
+        """The reference's parameter vector (``layout.REF_PARAMS``)."""
+        return self.reference_spec.pack(self.reference)
+
+    @property
+    def disturbance_params(self) -> np.ndarray:
+        """The disturbances' parameter vector (``layout.NDP``)."""
+        return pack_disturbances(self.disturbances)
+
+    def controller_vector(self, P: np.ndarray | None = None) -> np.ndarray:
+        """The controller vector designed for plant parameters ``P`` (default: the
+        scenario's vehicle)."""
+        return self.controller_spec.pack(self.controller, self.params if P is None else P)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial state vector."""
+        return self.initial.state(self.vehicle)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of plant steps."""
+        return int(round(self.duration / self.dt))
+
+    @property
+    def control_every(self) -> int:
+        """Plant steps per controller update."""
+        return steps_of("Scenario", "control_rate", 1.0 / self.control_rate, self.dt)
+
+    @property
+    def sample_period(self) -> float:
+        """Time between recorded samples, s."""
+        if self.output.sample_period is not None:
+            return self.output.sample_period
+        return self.dt * max(1, round(0.005 / self.dt))
+
+    @property
+    def sample_every(self) -> int:
+        """Plant steps per recorded sample."""
+        return steps_of("Scenario", "output.sample_period", self.sample_period, self.dt)
+
+    @property
+    def flip_limit(self) -> float:
+        """Largest tilt of body z from world z before the run fails, rad."""
+        return self.limits.flip
+
+    @property
+    def overspeed_fails(self) -> bool:
+        """A clipped rotor command ends the run."""
+        return self.limits.rotor_saturation == "fail"
+
+    @property
+    def tracking_start(self) -> float | None:
+        """Start of the tracking phase for the RMSE, s (``None``: no tracking phase)."""
+        if self.metrics.tracking_start is not None:
+            return self.metrics.tracking_start
+        return self.reference.t_start if self.reference_spec.tracks else None
+
+    @property
+    def settle_band(self) -> float:
+        """Settling band as a fraction of the step size."""
+        return self.metrics.settle_band
+
+    def with_values(self, **sets: Any) -> "Scenario":
+        """The scenario with dotted-key overrides as a scenario file takes them, e.g.
+        ``with_values(**{"vehicle_overrides.arm_length": 0.3, "duration": 5.0})``."""
+        from .scenario import scenario_with
+
+        return scenario_with(self, sets)
+

@@ -1,0 +1,239 @@
+"""Your own controller in the loop: a Python callable called at the control rate while the
+compiled plant advances between its calls.
+
+``controller(t, obs) -> command`` is any callable (a function, or an object with
+``__call__``; its state lives in the object, and its ``reset()``, if it has one, is called
+before each run). At every controller update the kernel stops, ``obs`` (an
+:class:`Observation`) is read out of the group arrays, the callable answers, and its command
+is written back; the kernel then flies every vehicle one control period
+(``closed_loop.advance_groups``, the batch shared out among threads) with that command held.
+
+The command is either
+
+* :class:`Actuators` (rotor speeds in rad/s, tilts in rad), or a plain array of
+  ``layout.NU`` values in that order, clipped to the vehicle's limits; or
+* :class:`Wrench` (body force in N and moment in N m, FRD), which the vehicle's own
+  allocation turns into actuator commands (``control.external``).
+
+In a batch the callable is called once per update for all vehicles: every array of ``obs``
+has a leading vehicle axis, and so must the command's. A non-finite command fails only its
+own vehicle (status ``nonfinite``).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from .. import layout as L
+from ..control.base import CONTROLLERS
+from ..errors import ConfigError
+from ..group import GROUP, G_CIN, G_ROWS, W
+from .closed_loop import advance_groups, fill_group, observe_groups
+from .dispatch import kernel_key
+
+MODE_ROW = L.NU
+"""Row of a vehicle's controller input (``group.G_CIN``) that says what the rest holds."""
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """Actuator commands: ``rotor_speed`` (rad/s) and ``tilt`` (rad, default 0), each with
+    ``layout.NROTORS`` entries (and a leading vehicle axis in a batch)."""
+
+    rotor_speed: Any
+    tilt: Any = None
+
+
+@dataclass(frozen=True)
+class Wrench:
+    """A desired body wrench: ``force`` (N) and ``moment`` (N m), body FRD, 3 entries each
+    (and a leading vehicle axis in a batch)."""
+
+    force: Any
+    moment: Any
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """The reference at one time: world NED position (m), velocity (m/s), acceleration
+    (m/s^2); Euler ZYX angles (rad), rates (rad/s), accelerations (rad/s^2)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    euler: np.ndarray
+    euler_rate: np.ndarray
+    euler_acc: np.ndarray
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a controller sees at time ``t`` (s). World NED and body FRD, SI units.
+
+    Attributes:
+        position (m), velocity (m/s): world frame.  quaternion: ``[w, x, y, z]``, body to
+        world.  euler: ``[phi, theta, psi]`` (rad).  euler_rate: their rates (rad/s),
+        computed as the compiled controllers compute them.  body_rates: ``[p, q, r]``
+        (rad/s; Euler rates with the eq. 9 kinematics).  rotor_speed (rad/s), tilt (rad),
+        tilt_rate (rad/s): per rotor.  reference: the reference at ``t``.
+        live: True for the vehicles still flying (a failed one's values are not its own).
+    """
+
+    t: float
+    position: np.ndarray
+    velocity: np.ndarray
+    quaternion: np.ndarray
+    euler: np.ndarray
+    euler_rate: np.ndarray
+    body_rates: np.ndarray
+    rotor_speed: np.ndarray
+    tilt: np.ndarray
+    tilt_rate: np.ndarray
+    reference: ReferenceSample
+    live: np.ndarray
+
+
+def load_entry_point(entry_point: str, source: str = "(python)",
+                     key: str = "controller.entry_point") -> Callable[..., Any]:
+    """The callable ``"module:name"`` names; a class or factory is called with no arguments
+    when what it returns is the controller (it takes ``(t, obs)``)."""
+    mod, _, name = entry_point.partition(":")
+    try:
+        obj: Any = importlib.import_module(mod)
+        for part in name.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise ConfigError(source, key, f"cannot load {entry_point!r}: {e}") from None
+    if isinstance(obj, type):
+        obj = obj()
+    if not callable(obj):
+        raise ConfigError(source, key, f"{entry_point!r} is not callable")
+    return obj
+
+
+class GroupArrays:
+    """A batch held as group arrays ``Gs`` (``(n_groups, G_ROWS * LANES)``) for stepping from
+    outside the kernel, with named row views per vehicle."""
+
+    def __init__(self, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
+                 D: np.ndarray) -> None:
+        self.n = len(X)
+        n_groups = (self.n + W - 1) // W
+        self.Gs = np.empty((n_groups, G_ROWS * W))
+        self.nls = np.array([min(W, self.n - g * W) for g in range(n_groups)],
+                            dtype=np.int64)
+        for g in range(n_groups):
+            fill_group(self.Gs[g], X, P, C, Rp, D, g * W, int(self.nls[g]))
+        self._rows = self.Gs.reshape(n_groups, G_ROWS, W)
+
+    def get(self, start: int, size: int) -> np.ndarray:
+        """``(n, size)``: rows ``start .. start + size`` of every vehicle (a copy)."""
+        g = self._rows[:, start:start + size, :].transpose(0, 2, 1)
+        return g.reshape(-1, size)[:self.n].copy()
+
+    def region(self, name: str) -> np.ndarray:
+        """``(n, size)`` of the group region ``name`` (``group.GROUP``)."""
+        r = GROUP[name]
+        return self.get(r.start, r.size)
+
+    def put(self, start: int, values: np.ndarray) -> None:
+        """Write ``values`` ``(n, size)`` into rows ``start ..`` of every vehicle."""
+        size = values.shape[1]
+        pad = np.zeros((self._rows.shape[0] * W, size))
+        pad[:self.n] = values
+        self._rows[:, start:start + size, :] = pad.reshape(-1, W, size).transpose(0, 2, 1)
+
+
+def observation(ga: GroupArrays, t: float, single: bool) -> Observation:
+    """The :class:`Observation` of every vehicle of ``ga`` (rows already refreshed by
+    ``observe_groups``)."""
+    x = ga.region("state")
+    r = ga.region("reference")
+    obs = ga.region("observation")
+
+    def v(a: np.ndarray) -> np.ndarray:
+        return a[0] if single else a
+
+    rs = L.REFERENCE
+    ref = ReferenceSample(**{name: v(r[:, rs[f"{name}_ref"].slice]) for name in (
+        "position", "velocity", "acceleration", "euler", "euler_rate", "euler_acc")})
+    st = L.STATE
+    live = ga.region("live")[:, 0] != 0.0
+    return Observation(
+        t=t, position=v(x[:, st["position"].slice]), velocity=v(x[:, st["velocity"].slice]),
+        quaternion=v(x[:, st["quaternion"].slice]), euler=v(obs[:, 0:3]),
+        euler_rate=v(obs[:, 3:6]), body_rates=v(x[:, st["body_rates"].slice]),
+        rotor_speed=v(x[:, st["rotor_speed"].slice]), tilt=v(x[:, st["tilt"].slice]),
+        tilt_rate=v(x[:, st["tilt_rate"].slice]), reference=ref,
+        live=live[0] if single else live)
+
+
+def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
+    """``(n, NCIN + 1)``: a command as the controller-input rows (values, then the mode:
+    0 actuators, 1 wrench); a ``ValueError`` naming the expected shapes otherwise."""
+    lead = () if single else (n,)
+    out = np.zeros((n, L.NCIN + 1))
+
+    def arr(a: Any, width: int, what: str) -> np.ndarray:
+        b = np.asarray(a, dtype=np.float64)
+        if b.shape != lead + (width,):
+            raise ValueError(f"controller command: {what} must have shape "
+                             f"{lead + (width,)}, got {b.shape}")
+        return b.reshape(n, width)
+
+    if isinstance(cmd, Wrench):
+        out[:, 0:3] = arr(cmd.force, 3, "Wrench.force")
+        out[:, 3:6] = arr(cmd.moment, 3, "Wrench.moment")
+        out[:, MODE_ROW] = 1.0
+    elif isinstance(cmd, Actuators):
+        out[:, L.CMD_ROTOR0:L.CMD_ROTOR0 + L.NROTORS] = arr(
+            cmd.rotor_speed, L.NROTORS, "Actuators.rotor_speed")
+        if cmd.tilt is not None:
+            out[:, L.CMD_TILT0:L.CMD_TILT0 + L.NROTORS] = arr(cmd.tilt, L.NROTORS,
+                                                              "Actuators.tilt")
+    else:
+        try:
+            out[:, 0:L.NU] = arr(cmd, L.NU, "an actuator command array")
+        except (TypeError, ValueError) as e:
+            if isinstance(e, ValueError) and "shape" in str(e):
+                raise
+            raise ValueError("controller command: return rotorlab.Actuators, "
+                             f"rotorlab.Wrench or an array of {L.NU}, got "
+                             f"{type(cmd).__name__}") from None
+    return out
+
+
+def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
+                 C: np.ndarray, Rp: np.ndarray, D: np.ndarray, ref_kind: int, dt: float,
+                 n_steps: int, ctrl_every: int, rec_every: int, limits: np.ndarray,
+                 rec: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+                 summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                 n_rec: np.ndarray, single: bool,
+                 progress: Callable[[int], None] | None = None) -> None:
+    """Fly the batch ``X`` (changed in place to the final states) under ``controller``;
+    arrays as ``closed_loop.run_batch`` takes them."""
+    if hasattr(controller, "reset"):
+        controller.reset()
+    ga = GroupArrays(X, P, C, Rp, D)
+    key = kernel_key()
+    code = CONTROLLERS.code("external")
+    n_rec[:] = 0
+    summary[:] = 0.0
+    k = 0
+    while k < n_steps:
+        t = k * dt
+        observe_groups(ga.Gs, ga.nls, key, ref_kind, t)
+        cmd = controller(t, observation(ga, t, single))
+        ga.put(G_CIN, command_rows(cmd, ga.n, single))
+        k1 = min(k + ctrl_every, n_steps)
+        advance_groups(ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1, k1 == n_steps,
+                       ctrl_every, rec_every, limits, X, *rec, summary, status, steps, n_rec)
+        k = k1
+        if progress is not None:
+            progress(k)
+        if not ga.region("live")[:, 0].any():
+            break

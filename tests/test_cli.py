@@ -263,7 +263,7 @@ def test_design_json_has_allocation_gains_hover_poles_and_params(design_json):
     assert A.shape == (6, 8)
     kf, km, arm = 3.10e-5, 5.61e-7, 0.25
     # level rotors: every N_v column pushes up (-z in FRD) with k_f; N_v of rotor 1 (front,
-    # spin +1) pitches the nose up by l k_f and reacts in yaw with +k_m (CONVENTIONS.md)
+    # spin +1) pitches the nose up by l k_f and reacts in yaw with +k_m (docs/conventions.md)
     np.testing.assert_allclose(A[2, 1::2], -kf, rtol=1e-12)
     np.testing.assert_allclose(A[4, 1], arm * kf, rtol=1e-12)
     np.testing.assert_allclose(A[5, 1::2], [km, -km, km, -km], rtol=1e-12)

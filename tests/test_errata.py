@@ -1,4 +1,4 @@
-"""One test per erratum of the seed papers (shared/design/ERRATA.md).
+"""One test per erratum of the two papers (docs/errata.md lists them with their tests).
 
 Each test evaluates the printed form and the corrected form (as rotorlab implements it) on
 the same numbers: the corrected form must hold and the printed one must not. Paper 1 writes

@@ -1,4 +1,4 @@
-"""Rotations and attitude kinematics (``rotorlab.frames``) against CONVENTIONS.md."""
+"""Rotations and attitude kinematics (``rotorlab.frames``) against docs/conventions.md."""
 
 from __future__ import annotations
 
@@ -141,7 +141,7 @@ def test_quat_to_euler_at_exactly_90_deg_pitch_gives_the_same_rotation(q):
                                atol=1e-6)
 
 
-def test_euler_rate_matrix_matches_conventions_md():
+def test_euler_rate_matrix_matches_docs_conventions():
     phi, theta = 0.4, -0.3
     sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(theta), math.cos(theta)
     W = np.array([[1, sf * tt, cf * tt], [0, cf, -sf], [0, sf / ct, cf / ct]])

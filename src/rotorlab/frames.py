@@ -1,4 +1,4 @@
-"""Rotations and attitude kinematics (CONVENTIONS.md).
+"""Rotations and attitude kinematics (docs/conventions.md).
 
 World frame NED, body frame FRD, Euler ZYX: ``R_world_from_body = Rz(psi) Ry(theta) Rx(phi)``.
 Quaternions are ``[w, x, y, z]`` and rotate body vectors into the world frame.
@@ -163,7 +163,7 @@ def quat_to_euler_trig(qw: float, qx: float, qy: float,
 
 @jit_alloc
 def euler_rate_matrix(phi: float, theta: float) -> np.ndarray:
-    """``W(phi, theta)`` with ``d(phi, theta, psi)/dt = W omega`` (CONVENTIONS.md)."""
+    """``W(phi, theta)`` with ``d(phi, theta, psi)/dt = W omega`` (docs/conventions.md)."""
     cf, sf = math.cos(phi), math.sin(phi)
     ct, tt = math.cos(theta), math.tan(theta)
     return np.array([

@@ -15,8 +15,10 @@ Full variant (paper 2 eq. 1-8, paper 1 eq. 1 corrected)::
 The gyroscopic term is the reaction of rotor i's angular momentum ``-J_p s_i n_i B_R_Ri e_z``
 (the rotor spins against its drag torque ``Q_i = s_i k_m n_i^2``), carried by the rotor frame
 rotating at ``omega + dalpha_i/dt e_x``. Paper 2 prints ``(-1)^f(i)`` with
-``f = (0, 0, 1, 1)`` there; it must be ``s_i = (-1)^(i-1)`` of eq. 5 (ERRATA.md), otherwise
-total angular momentum is not conserved (``tests/test_physics.py``).
+``f = (0, 0, 1, 1)`` there; it must be ``s_i = (-1)^(i-1)`` of eq. 5 (docs/errata.md),
+otherwise total angular momentum is not conserved (``tests/test_dynamics.py``:
+``test_total_angular_momentum_with_spinning_rotors_is_conserved``,
+``test_printed_gyro_spin_signs_would_not_conserve_angular_momentum``).
 
 Simplified variant (the papers' eq. 9): the three ``OMEGA`` slots hold the Euler rates and
 ``d2Theta/dt2 = I^-1 (M - [dTheta x I dTheta])`` (the bracket only with ``rigid_coupling``:

@@ -30,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import layout as L
+from . import validation as V
 from ._jit import jit_alloc, jit_inline
+from .errors import ConfigError
 from .group import at, load_rows
 
 W = L.LANES
@@ -44,11 +46,25 @@ class RotorGeometry:
         arm_length: distance ``l`` from the centre of mass to each rotor hub, m.
         arm_angles: angle ``a_i`` of each arm from body x towards body y (FRD), rad.
         spins: drag-torque sign ``s_i`` of each rotor, +1 or -1.
+
+    Numbers may be Python or numpy scalars, the two sequences tuples, lists or 1-D arrays;
+    they are stored as ``float`` and tuples of ``float``. A bad value raises
+    :class:`~rotorlab.errors.ConfigError` (``RotorGeometry: <field>: <problem>``).
     """
 
     arm_length: float
     arm_angles: tuple[float, float, float, float]
     spins: tuple[float, float, float, float]
+
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        V.store(self, "arm_length", V.real(src, "arm_length", self.arm_length, positive=True))
+        V.store(self, "arm_angles", V.vector(src, "arm_angles", self.arm_angles, 4))
+        spins = V.vector(src, "spins", self.spins, 4)
+        for i, s in enumerate(spins):
+            if s not in (1.0, -1.0):
+                raise ConfigError(src, f"spins[{i}]", f"must be +1 or -1, got {V.show(s)}")
+        V.store(self, "spins", spins)
 
 
 LAYOUTS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -60,6 +76,7 @@ LAYOUTS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 
 def layout_geometry(name: str, arm_length: float) -> RotorGeometry:
     """The named layout of ``LAYOUTS`` with arm length ``arm_length`` (m)."""
+    V.choice("layout_geometry", "name", name, LAYOUTS)
     angles, spins = LAYOUTS[name]
     return RotorGeometry(arm_length, tuple(math.radians(a) for a in angles), spins)  # type: ignore[arg-type]
 
@@ -100,19 +117,48 @@ def _wrench_matrix(P: np.ndarray) -> np.ndarray:
     return A
 
 
+def packed_vector(P: np.ndarray, who: str) -> np.ndarray:
+    """``P`` as a 1-D ``float64`` array of length ``layout.NP`` (one vehicle's packed
+    parameters, ``params.pack``), else a one-line ``ValueError`` naming ``who``.
+
+    A wrong shape is a programming error rather than bad user input, hence ``ValueError``
+    and not ``ConfigError``: the compiled code would read past the end of a short vector."""
+    try:
+        a = np.asarray(P, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{who}: P must be a packed parameter vector of {L.NP} numbers "
+                         f"(rotorlab.params.pack), got {type(P).__name__}") from None
+    if a.shape != (L.NP,):
+        raise ValueError(f"{who}: P must be a packed parameter vector of shape ({L.NP},) "
+                         f"(rotorlab.params.pack; one vehicle, not a batch), got shape "
+                         f"{a.shape}")
+    return a
+
+
 def wrench_matrix(P: np.ndarray) -> np.ndarray:
     """Constant 6x8 matrix ``A`` of paper 2 eq. 13 (corrected).
 
     Rows: body ``Fx, Fy, Fz`` (N) and ``Mx, My, Mz`` (N m), FRD. Columns:
-    ``N_l1, N_v1, ..., N_l4, N_v4`` (rad^2/s^2). ``P`` is a packed parameter vector.
+    ``N_l1, N_v1, ..., N_l4, N_v4`` (rad^2/s^2). ``P`` is a packed parameter vector
+    (shape ``(layout.NP,)``; any other shape raises ``ValueError``).
     """
-    return _wrench_matrix(np.asarray(P, dtype=np.float64))
+    return _wrench_matrix(packed_vector(P, "wrench_matrix"))
 
 
 def tilt_effectiveness(P: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """6x4 ``A(alpha)`` of paper 2 eq. 11-12 (corrected): wrench = ``A(alpha) n^2``."""
-    A8 = wrench_matrix(P)
-    alpha = np.asarray(alpha, dtype=np.float64)
+    """6x4 ``A(alpha)`` of paper 2 eq. 11-12 (corrected): wrench = ``A(alpha) n^2``.
+
+    ``alpha``: the four tilt angles, rad (shape ``(4,)``; any other shape raises
+    ``ValueError``)."""
+    A8 = wrench_matrix(packed_vector(P, "tilt_effectiveness"))
+    try:
+        alpha = np.asarray(alpha, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError("tilt_effectiveness: alpha must be 4 tilt angles (rad), got "
+                         f"{type(alpha).__name__}") from None
+    if alpha.shape != (4,):
+        raise ValueError(f"tilt_effectiveness: alpha must be 4 tilt angles (rad) of shape "
+                         f"(4,), got shape {alpha.shape}")
     return A8[:, 0::2] * np.sin(alpha) + A8[:, 1::2] * np.cos(alpha)
 
 
@@ -121,7 +167,7 @@ def conventional_mixer(P: np.ndarray) -> np.ndarray:
 
     ``T = -Fz`` is the total thrust (N, positive up the body); moments in FRD (N m).
     """
-    A0 = wrench_matrix(P)[:, 1::2]
+    A0 = wrench_matrix(packed_vector(P, "conventional_mixer"))[:, 1::2]
     return np.vstack([-A0[2], A0[3], A0[4], A0[5]])
 
 
@@ -131,6 +177,7 @@ def paper1_mixer(P: np.ndarray) -> np.ndarray:
     Converts the FRD mixer to the paper's z-up body axes: ``U1 = T``, ``U2 = Mx / d``,
     ``U3 = -My / d``, ``U4 = -Mz``.
     """
+    P = packed_vector(P, "paper1_mixer")
     M = conventional_mixer(P)
     d = P[L.P_ARM]
     return np.vstack([M[0], M[1] / d, -M[2] / d, -M[3]])

@@ -2,13 +2,18 @@
 shipped as TOML files inside the package, and packing into the kernels' flat vector.
 
 Every key of a preset maps onto a field here; a missing key, an unknown key or an impossible
-value raises :class:`~rotorlab.errors.ConfigError` naming the file and the key.
+value raises :class:`~rotorlab.errors.ConfigError` naming the file and the key. Built from
+Python, every dataclass checks itself in ``__post_init__`` and raises the same one-line
+``ConfigError`` with the class name as its source (``VehicleParams: mass: must be positive,
+got -1``); numbers may be Python or numpy scalars and are stored as ``float``.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
@@ -17,6 +22,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import layout as L
+from . import validation as V
 from .errors import ConfigError
 from .geometry import LAYOUTS, RotorGeometry, layout_geometry
 
@@ -30,6 +36,8 @@ class MotorParams:
     Attributes:
         b: input gain, rad/s^2 per V.  beta0: friction, rad/s^2.  beta1: 1/s.
         beta2: rad^-1.  voltage_max: supply voltage limit, V.
+
+    ``b`` and ``voltage_max`` must be positive, the betas non-negative (as in a preset).
     """
 
     b: float
@@ -37,6 +45,17 @@ class MotorParams:
     beta1: float
     beta2: float
     voltage_max: float
+
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        for name in MOTOR_POSITIVE + MOTOR_NON_NEGATIVE:
+            V.store(self, name, V.real(src, name, getattr(self, name),
+                                       positive=name in MOTOR_POSITIVE,
+                                       nonneg=name in MOTOR_NON_NEGATIVE))
+
+
+MOTOR_POSITIVE = ("b", "voltage_max")
+MOTOR_NON_NEGATIVE = ("beta0", "beta1", "beta2")
 
 
 @dataclass(frozen=True)
@@ -62,6 +81,12 @@ class VehicleParams:
         servo_wn, servo_zeta: natural frequency (rad/s) and damping of the second-order servo.
         motor: DC motor constants, or ``None`` when the vehicle has none.
         source: where the numbers come from.
+
+    Checked on construction as a preset is, with one difference: ``k_f`` and ``k_m`` may be
+    zero here (a plant without rotor thrust and drag, which the conservation tests use; a
+    preset file needs them positive). ``j_rotor``, ``j_tilt`` and ``tilt_max`` must not be
+    negative (``tilt_max`` below pi/2), every other number must be positive; ``layout`` must
+    name an entry of ``LAYOUTS``.
     """
 
     name: str
@@ -86,6 +111,21 @@ class VehicleParams:
     motor: MotorParams | None = None
     source: str = ""
 
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        V.text(src, "name", self.name)
+        V.text(src, "source", self.source)
+        for name in VEHICLE_POSITIVE + VEHICLE_NON_NEGATIVE:
+            V.store(self, name, V.real(src, name, getattr(self, name),
+                                       positive=name in VEHICLE_POSITIVE,
+                                       nonneg=name in VEHICLE_NON_NEGATIVE))
+        V.real(src, "tilt_max", self.tilt_max, below=math.pi / 2,
+               below_text="pi/2 rad (90 deg)")
+        V.instance(src, "geometry", self.geometry, RotorGeometry, "a RotorGeometry")
+        V.choice(src, "layout", self.layout, LAYOUTS)
+        if self.motor is not None:
+            V.instance(src, "motor", self.motor, MotorParams, "a MotorParams or None")
+
     @property
     def hover_rotor_speed(self) -> float:
         """Rotor speed at which four vertical rotors carry the weight, rad/s."""
@@ -102,15 +142,26 @@ class VehicleParams:
         return self.geometry.arm_length
 
     def with_values(self, **changes: Any) -> "VehicleParams":
-        """A copy with some fields changed; ``arm_length`` changes the geometry."""
+        """A copy with some fields changed; ``arm_length`` (m) changes the geometry. Every
+        value is checked as on construction (``ConfigError``)."""
         if "arm_length" in changes:
             g = self.geometry
-            changes["geometry"] = RotorGeometry(float(changes.pop("arm_length")),
-                                                g.arm_angles, g.spins)
+            try:
+                changes["geometry"] = RotorGeometry(changes.pop("arm_length"), g.arm_angles,
+                                                    g.spins)
+            except ConfigError as e:  # name the argument the caller gave
+                raise ConfigError(type(self).__name__, "arm_length", e.problem) from None
         return replace(self, **changes)
 
 
+VEHICLE_POSITIVE = ("mass", "g", "ixx", "iyy", "izz", "rotor_speed_max", "tilt_rate_max",
+                    "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
+VEHICLE_NON_NEGATIVE = ("k_f", "k_m", "j_rotor", "j_tilt", "tilt_max")
+
+
 # --------------------------------------------------------------------------- model options
+
+MODEL_VARIANTS = ("full", "simplified")
 
 
 @dataclass(frozen=True)
@@ -129,6 +180,9 @@ class ModelOptions:
         servo_model: ``"ideal"``, ``"first_order"`` or ``"second_order"``.
         motor_speed_gain: proportional gain of the rotor-speed loop that drives the DC motor,
             V per rad/s, on top of the steady-state inversion (0: inversion alone).
+
+    A name outside the lists above, a flag that is not a boolean or a negative or non-finite
+    gain raises ``ConfigError``.
     """
 
     variant: str = "full"
@@ -139,12 +193,28 @@ class ModelOptions:
     servo_model: str = "ideal"
     motor_speed_gain: float = 0.05
 
-
-MODEL_VARIANTS = ("full", "simplified")
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        V.choice(src, "variant", self.variant, MODEL_VARIANTS)
+        for name in ("rigid_coupling", "gyroscopic", "servo_reaction"):
+            V.store(self, name, V.flag(src, name, getattr(self, name)))
+        V.choice(src, "rotor_model", self.rotor_model, L.ROTOR_MODELS)
+        V.choice(src, "servo_model", self.servo_model, L.SERVO_MODELS)
+        V.store(self, "motor_speed_gain",
+                V.real(src, "motor_speed_gain", self.motor_speed_gain, nonneg=True))
 
 
 def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
-    """The kernels' flat parameter vector (layout ``rotorlab.layout.PARAM_NAMES``)."""
+    """The kernels' flat parameter vector (layout ``rotorlab.layout.PARAM_NAMES``).
+
+    Raises ``ConfigError`` when the two do not fit together: ``rotor_model="dc_motor"``
+    needs a vehicle with a ``motor``."""
+    V.instance("pack", "vehicle", vehicle, VehicleParams, "a VehicleParams")
+    V.instance("pack", "model", model, ModelOptions, "a ModelOptions")
+    if model.rotor_model == "dc_motor" and vehicle.motor is None:
+        raise ConfigError("ModelOptions", "rotor_model",
+                          f"'dc_motor' needs a vehicle with a motor; {vehicle.name!r} has none "
+                          "(VehicleParams.motor is None)")
     P = np.zeros(L.NP)
     g = vehicle.geometry
     P[L.P_MASS], P[L.P_G] = vehicle.mass, vehicle.g
@@ -256,15 +326,43 @@ def vehicle_from_dict(data: Mapping[str, Any], src: str) -> VehicleParams:
         check_keys(src, "motor.", mt, _MOTOR_KEYS, _MOTOR_KEYS)
         mv = {k: _number(src, "motor." + k, mt[k], positive=k in ("b", "voltage_max"))
               for k in _MOTOR_KEYS}
-        motor = MotorParams(**mv)
-    geometry = layout_geometry(lay, v["arm_length"])
-    return VehicleParams(
-        name=str(data["name"]), mass=v["mass"], g=v["g"], ixx=v["ixx"], iyy=v["iyy"],
-        izz=v["izz"], k_f=v["k_f"], k_m=v["k_m"], j_rotor=v["j_rotor"], j_tilt=v["j_tilt"],
-        geometry=geometry, layout=lay, rotor_speed_max=v["rotor_speed_max"],
-        tilt_max=math.radians(v["tilt_max_deg"]), tilt_rate_max=v["tilt_rate_max"],
-        rotor_tau=v["rotor_tau"], servo_tau=v["servo_tau"], servo_wn=v["servo_wn"],
-        servo_zeta=v["servo_zeta"], motor=motor, source=str(data.get("source", "")))
+        with _as_toml_key(src, "motor."):
+            motor = MotorParams(**mv)
+    with _as_toml_key(src, "vehicle."):
+        geometry = layout_geometry(lay, v["arm_length"])
+        return VehicleParams(
+            name=str(data["name"]), mass=v["mass"], g=v["g"], ixx=v["ixx"], iyy=v["iyy"],
+            izz=v["izz"], k_f=v["k_f"], k_m=v["k_m"], j_rotor=v["j_rotor"],
+            j_tilt=v["j_tilt"], geometry=geometry, layout=lay,
+            rotor_speed_max=v["rotor_speed_max"], tilt_max=math.radians(v["tilt_max_deg"]),
+            tilt_rate_max=v["tilt_rate_max"], rotor_tau=v["rotor_tau"],
+            servo_tau=v["servo_tau"], servo_wn=v["servo_wn"], servo_zeta=v["servo_zeta"],
+            motor=motor, source=str(data.get("source", "")))
+
+
+# dataclass field -> the preset key that sets it, where the two names differ
+_FIELD_TO_TOML = {"tilt_max": "tilt_max_deg", "arm_angles": "layout", "spins": "layout",
+                  "geometry": "layout", "name": "name", "source": "source"}
+_TOP_LEVEL = ("name", "source")
+
+
+@contextmanager
+def _as_toml_key(src: str, prefix: str) -> Iterator[None]:
+    """Re-raise a ``ConfigError`` of a dataclass constructor (source: the class name) as one
+    naming the preset ``src`` and its TOML key ``prefix + key``. The TOML checks run first;
+    this catches what only the dataclasses check, so the user still sees file and key."""
+    try:
+        yield
+    except ConfigError as e:
+        if e.source not in ("MotorParams", "VehicleParams", "RotorGeometry",
+                            "layout_geometry"):
+            raise
+        field = e.key.split("[", 1)[0]
+        key = _FIELD_TO_TOML.get(field, field)
+        if e.source == "layout_geometry":
+            key = "layout"
+        raise ConfigError(src, key if key in _TOP_LEVEL else prefix + key,
+                          e.problem) from None
 
 
 def vehicle_to_dict(v: VehicleParams) -> dict[str, Any]:

@@ -23,6 +23,7 @@ import numpy as np
 import scipy.linalg
 
 from .. import layout as L
+from .. import validation as V
 from .._jit import jit_alloc, jit_inline
 from ..group import at
 from ..frames import world_to_body, wrap_angle
@@ -71,6 +72,11 @@ class LQRConfig:
         q_attitude, r_attitude: diagonal of ``Q_T`` (6) and ``R_T`` (3).
         feedforward: add the reference's acceleration (``m ddP_d``, ``I ddTheta_d``); the
             paper's law has none.
+
+    The diagonals may be tuples, lists or 1-D arrays of Python or numpy numbers and are
+    stored as tuples of ``float``; a wrong length, a negative ``Q`` entry or a non-positive
+    ``R`` entry raises ``ConfigError``. (Whether the weights have a stabilising solution for
+    a given vehicle is checked where vehicle and weights meet: the scenario loader.)
     """
 
     q_position: tuple[float, ...] = PAPER_Q_POS
@@ -78,6 +84,14 @@ class LQRConfig:
     q_attitude: tuple[float, ...] = PAPER_Q_ATT
     r_attitude: tuple[float, ...] = PAPER_R
     feedforward: bool = False
+
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        for name, n in (("q_position", 6), ("q_attitude", 6)):
+            V.store(self, name, V.vector(src, name, getattr(self, name), n, nonneg=True))
+        for name, n in (("r_position", 3), ("r_attitude", 3)):
+            V.store(self, name, V.vector(src, name, getattr(self, name), n, positive=True))
+        V.store(self, "feedforward", V.flag(src, "feedforward", self.feedforward))
 
     def gains(self, mass: float, ixx: float, iyy: float, izz: float) -> tuple[np.ndarray,
                                                                               np.ndarray]:

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout as L
+from .. import validation as V
 from .._jit import jit_alloc, jit_inline
 from ..group import at
 from ..elementary import atan2
@@ -53,11 +54,20 @@ SMC_MODES = {"attitude": MODE_ATTITUDE, "position": MODE_POSITION}
 
 @dataclass(frozen=True)
 class SMCGains:
-    """Gains of one loop group: ``k`` (1/s), ``q`` (units of acceleration), ``alpha`` (1/s)."""
+    """Gains of one loop group: ``k`` (1/s), ``q`` (units of acceleration), ``alpha`` (1/s).
+
+    ``k`` and ``alpha`` must be positive and ``q`` non-negative (as in a scenario file), else
+    ``ConfigError``; Python or numpy numbers, stored as ``float``."""
 
     k: float
     q: float
     alpha: float
+
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        V.store(self, "k", V.real(src, "k", self.k, positive=True))
+        V.store(self, "q", V.real(src, "q", self.q, nonneg=True))
+        V.store(self, "alpha", V.real(src, "alpha", self.alpha, positive=True))
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,9 @@ class SMCConfig:
         attitude, altitude, xy: gains of the roll/pitch/yaw, altitude and x/y loops.
         boundary_layer: ``eps`` of ``sat(S / eps)``; 0 gives the paper's ``sign``.
         max_tilt: limit of the roll and pitch the x/y loops may ask for, rad.
+
+    An unknown mode, gains that are not ``SMCGains``, a negative ``boundary_layer`` or a
+    non-positive ``max_tilt`` raise ``ConfigError``.
     """
 
     mode: str = "attitude"
@@ -77,6 +90,15 @@ class SMCConfig:
     xy: SMCGains = SMCGains(1.0, 0.1, 0.5)
     boundary_layer: float = 0.0
     max_tilt: float = math.radians(30.0)
+
+    def __post_init__(self) -> None:
+        src = type(self).__name__
+        V.choice(src, "mode", self.mode, SMC_MODES)
+        for name in ("attitude", "altitude", "xy"):
+            V.instance(src, name, getattr(self, name), SMCGains, "an SMCGains")
+        V.store(self, "boundary_layer",
+                V.real(src, "boundary_layer", self.boundary_layer, nonneg=True))
+        V.store(self, "max_tilt", V.real(src, "max_tilt", self.max_tilt, positive=True))
 
     def pack(self, P: np.ndarray) -> np.ndarray:
         """Controller vector designed for vehicle parameters ``P``."""

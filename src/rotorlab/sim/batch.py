@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout as L
+from .. import validation as V
+from ..errors import ConfigError
 from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
@@ -135,7 +137,23 @@ def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
                      k_f: float = 0.0, k_m: float = 0.0) -> np.ndarray:
     """``(n, NP)`` plant parameters with each named quantity scaled by ``1 + s u``, ``u``
     uniform in [-1, 1] drawn from ``rng`` (relative spread ``s``; inertia: all three axes by
-    independent draws)."""
+    independent draws).
+
+    Every quantity is positive, so each spread must lie in ``0 <= s < 1``: a spread of 1 or
+    more could draw a zero or negative mass, inertia, arm or coefficient, which the plant
+    does not reject. Anything else raises ``ConfigError("perturbed_params", <argument>,
+    ...)``, before any number is drawn.
+    """
+    src = "perturbed_params"
+    n = V.integer(src, "n", n, nonneg=True)
+    spreads = {"mass": mass, "inertia": inertia, "arm_length": arm_length, "k_f": k_f,
+               "k_m": k_m}
+    for name, s in spreads.items():
+        s = V.real(src, name, s, nonneg=True)
+        if s >= 1.0:
+            raise ConfigError(src, name, f"relative spread must be below 1 (1 + s u with u "
+                              f"in [-1, 1] would reach {1.0 - s:g} times the nominal value), "
+                              f"got {V.show(spreads[name])}")
     P = np.tile(scenario.params, (n, 1))
 
     def scale(idx: int, s: float) -> None:

@@ -11,7 +11,7 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit_inline
 from ..group import G_AUX, G_C, G_CFLAGS, G_U, at
-from ..validation import check_vector
+from ..validation import vector
 from .base import ControllerSpec, new_vector, register_controller
 
 SLOTS = L.Layout("open_loop", start=L.CM_OWN0, capacity=L.NC)
@@ -28,9 +28,9 @@ class OpenLoop:
     tilt: tuple[float, ...] = field(default=(0.0,) * L.NROTORS, metadata={"deg": True})
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "rotor_speed", check_vector(
+        object.__setattr__(self, "rotor_speed", vector(
             "OpenLoop", "rotor_speed", self.rotor_speed, L.NROTORS, nonneg=True))
-        object.__setattr__(self, "tilt", check_vector("OpenLoop", "tilt", self.tilt,
+        object.__setattr__(self, "tilt", vector("OpenLoop", "tilt", self.tilt,
                                                       L.NROTORS))
 
     def pack(self, P: np.ndarray) -> np.ndarray:

@@ -19,7 +19,7 @@ from .._jit import jit_inline
 from ..errors import ConfigError
 from ..frames import world_to_body
 from ..group import G_EXT, G_X, at
-from ..validation import check_choice, check_real, check_vector
+from ..validation import choice, real, vector
 from .base import DisturbanceSpec, own_slots, register_disturbance
 
 FRAMES = ("world", "body")
@@ -43,13 +43,13 @@ class ScheduledWrench:
 
     def __post_init__(self) -> None:
         n = "ScheduledWrench"
-        object.__setattr__(self, "force", check_vector(n, "force", self.force, 3))
-        object.__setattr__(self, "torque", check_vector(n, "torque", self.torque, 3))
-        check_choice(n, "frame", self.frame, FRAMES)
-        object.__setattr__(self, "t_start", check_real(n, "t_start", self.t_start,
+        object.__setattr__(self, "force", vector(n, "force", self.force, 3))
+        object.__setattr__(self, "torque", vector(n, "torque", self.torque, 3))
+        choice(n, "frame", self.frame, FRAMES)
+        object.__setattr__(self, "t_start", real(n, "t_start", self.t_start,
                                                        nonneg=True))
         if self.t_end != math.inf:
-            object.__setattr__(self, "t_end", check_real(n, "t_end", self.t_end))
+            object.__setattr__(self, "t_end", real(n, "t_end", self.t_end))
         if not self.t_end > self.t_start:
             raise ConfigError(n, "t_end", f"must be after t_start = {self.t_start:g} s, "
                               f"got {self.t_end!r}")

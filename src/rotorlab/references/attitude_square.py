@@ -14,7 +14,7 @@ from .. import layout as L
 from .._jit import jit_inline
 from ..errors import ConfigError
 from ..group import at
-from ..validation import check_real
+from ..validation import real
 from .base import ReferenceBase, ReferenceSpec, register_reference
 
 AXES = ("roll", "pitch", "yaw")
@@ -36,9 +36,9 @@ class AttitudeSquare(ReferenceBase):
     def __post_init__(self) -> None:
         super().__post_init__()
         n = "AttitudeSquare"
-        object.__setattr__(self, "amplitude", check_real(n, "amplitude", self.amplitude,
+        object.__setattr__(self, "amplitude", real(n, "amplitude", self.amplitude,
                                                          positive=True))
-        object.__setattr__(self, "period", check_real(n, "period", self.period,
+        object.__setattr__(self, "period", real(n, "period", self.period,
                                                       positive=True))
         axes = self.axes
         if (isinstance(axes, str) or not isinstance(axes, (list, tuple)) or not axes

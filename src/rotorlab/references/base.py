@@ -29,9 +29,9 @@ from ..registry import Registry
 
 
 def _vector3(owner: str, key: str, v: Any) -> tuple[float, float, float]:
-    from ..validation import check_vector
+    from ..validation import vector
 
-    return tuple(check_vector(owner, key, v, 3))  # type: ignore[return-value]
+    return tuple(vector(owner, key, v, 3))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,12 +49,12 @@ class ReferenceBase:
     t_start: float = field(default=0.0, metadata={"unit": "s"})
 
     def __post_init__(self) -> None:
-        from ..validation import check_real
+        from ..validation import real
 
         name = type(self).__name__
         object.__setattr__(self, "position", _vector3(name, "position", self.position))
         object.__setattr__(self, "attitude", _vector3(name, "attitude", self.attitude))
-        object.__setattr__(self, "t_start", check_real(name, "t_start", self.t_start,
+        object.__setattr__(self, "t_start", real(name, "t_start", self.t_start,
                                                        nonneg=True))
 
 

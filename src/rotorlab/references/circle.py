@@ -11,7 +11,7 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit_inline
 from ..group import at
-from ..validation import check_real
+from ..validation import real
 from .base import ReferenceBase, ReferenceSpec, register_reference
 
 SLOTS = L.Layout("circle", start=L.RP_OWN0, capacity=L.NRP)
@@ -28,9 +28,9 @@ class Circle(ReferenceBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "radius", check_real("Circle", "radius", self.radius,
+        object.__setattr__(self, "radius", real("Circle", "radius", self.radius,
                                                       positive=True))
-        object.__setattr__(self, "period", check_real("Circle", "period", self.period,
+        object.__setattr__(self, "period", real("Circle", "period", self.period,
                                                       positive=True))
 
 

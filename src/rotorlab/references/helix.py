@@ -12,7 +12,7 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit_inline
 from ..group import at
-from ..validation import check_real
+from ..validation import real
 from .base import ReferenceBase, ReferenceSpec, register_reference
 
 SLOTS = L.Layout("helix", start=L.RP_OWN0, capacity=L.NRP)
@@ -32,10 +32,10 @@ class Helix(ReferenceBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "radius", check_real("Helix", "radius", self.radius,
+        object.__setattr__(self, "radius", real("Helix", "radius", self.radius,
                                                       positive=True))
-        object.__setattr__(self, "rate", check_real("Helix", "rate", self.rate))
-        object.__setattr__(self, "climb_rate", check_real("Helix", "climb_rate",
+        object.__setattr__(self, "rate", real("Helix", "rate", self.rate))
+        object.__setattr__(self, "climb_rate", real("Helix", "climb_rate",
                                                           self.climb_rate))
 
 

@@ -23,7 +23,7 @@ from ..errors import ConfigError
 from ..params import ModelOptions, VehicleParams, pack
 from ..references.base import ReferenceSpec
 from ..references.base import spec_of as reference_spec
-from ..validation import check_choice, check_real, check_vector
+from ..validation import choice, real, vector
 
 
 @dataclass(frozen=True)
@@ -50,12 +50,12 @@ class Initial:
     def __post_init__(self) -> None:
         n = "Initial"
         for k in ("position", "velocity", "attitude", "body_rates"):
-            object.__setattr__(self, k, check_vector(n, k, getattr(self, k), 3))
-        object.__setattr__(self, "tilt", check_vector(n, "tilt", self.tilt, L.NROTORS))
+            object.__setattr__(self, k, vector(n, k, getattr(self, k), 3))
+        object.__setattr__(self, "tilt", vector(n, "tilt", self.tilt, L.NROTORS))
         if isinstance(self.rotor_speed, str):
-            check_choice(n, "rotor_speed", self.rotor_speed, ("hover",))
+            choice(n, "rotor_speed", self.rotor_speed, ("hover",))
         else:
-            object.__setattr__(self, "rotor_speed", check_real(n, "rotor_speed",
+            object.__setattr__(self, "rotor_speed", real(n, "rotor_speed",
                                                                self.rotor_speed,
                                                                nonneg=True))
 
@@ -96,9 +96,9 @@ class Limits:
     rotor_saturation: str = field(default="clip", metadata={"doc": "clip or fail"})
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "flip", check_real("Limits", "flip", self.flip,
+        object.__setattr__(self, "flip", real("Limits", "flip", self.flip,
                                                     positive=True))
-        check_choice("Limits", "rotor_saturation", self.rotor_saturation, ("clip", "fail"))
+        choice("Limits", "rotor_saturation", self.rotor_saturation, ("clip", "fail"))
 
 
 @dataclass(frozen=True)
@@ -116,9 +116,9 @@ class Metrics:
 
     def __post_init__(self) -> None:
         if self.tracking_start is not None:
-            object.__setattr__(self, "tracking_start", check_real(
+            object.__setattr__(self, "tracking_start", real(
                 "Metrics", "tracking_start", self.tracking_start, nonneg=True))
-        object.__setattr__(self, "settle_band", check_real("Metrics", "settle_band",
+        object.__setattr__(self, "settle_band", real("Metrics", "settle_band",
                                                            self.settle_band, positive=True))
 
 
@@ -135,7 +135,7 @@ class Output:
 
     def __post_init__(self) -> None:
         if self.sample_period is not None:
-            object.__setattr__(self, "sample_period", check_real(
+            object.__setattr__(self, "sample_period", real(
                 "Output", "sample_period", self.sample_period, positive=True))
 
 
@@ -207,13 +207,13 @@ class Scenario:
         if self.model.rotor_model == "dc_motor" and self.vehicle.motor is None:
             raise ConfigError(n, "model.rotor_model",
                               f"the vehicle {self.vehicle.name} has no motor constants")
-        duration = check_real(n, "duration", self.duration, positive=True)
-        dt = check_real(n, "dt", self.dt, positive=True)
+        duration = real(n, "duration", self.duration, positive=True)
+        dt = real(n, "dt", self.dt, positive=True)
         object.__setattr__(self, "duration", duration)
         object.__setattr__(self, "dt", dt)
         if dt > duration:
             raise ConfigError(n, "dt", "is longer than the duration")
-        rate = 1.0 / dt if self.control_rate is None else check_real(
+        rate = 1.0 / dt if self.control_rate is None else real(
             n, "control_rate", self.control_rate, positive=True)
         object.__setattr__(self, "control_rate", rate)
         steps_of(n, "control_rate", 1.0 / rate, dt)

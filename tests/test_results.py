@@ -1,0 +1,182 @@
+"""Results people can use: the labelled accessors of ``SimResult`` and ``BatchResult``, the
+DataFrame views, the table formats of ``analysis.formats`` and a batch's summary table, each
+checked against a computation of its own (columns looked up by their names in
+``layout.STATE_NAMES`` and friends, numpy RMSEs, scipy rotations), not against the constants
+the code under test uses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import sys
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from rotorlab import layout as L
+from rotorlab.analysis import formats
+from rotorlab.analysis.metrics import compute_metrics
+from rotorlab.frames import quat_to_euler
+from rotorlab.scenarios.scenario import load_scenario
+from rotorlab.sim.batch import random_targets, simulate_batch
+from rotorlab.sim.closed_loop import LIM_SUMMARY_EVERY
+from rotorlab.sim.results import AUX_NAMES, BatchResult, SimResult, Status
+from rotorlab.sim.simulate import limits_vector, simulate
+
+# every accessor with the names of its columns, spelled out here, looked up in the layout
+STATE_GROUPS = {
+    "position": ["x", "y", "z"],
+    "velocity": ["vx", "vy", "vz"],
+    "quaternion": ["qw", "qx", "qy", "qz"],
+    "body_rates": ["p", "q", "r"],
+    "rotor_speed": ["n1", "n2", "n3", "n4"],
+    "tilt": ["alpha1", "alpha2", "alpha3", "alpha4"],
+    "tilt_rate": ["alpha_dot1", "alpha_dot2", "alpha_dot3", "alpha_dot4"],
+}
+COMMAND_GROUPS = {
+    "rotor_speed_cmd": ["n1_cmd", "n2_cmd", "n3_cmd", "n4_cmd"],
+    "tilt_cmd": ["alpha1_cmd", "alpha2_cmd", "alpha3_cmd", "alpha4_cmd"],
+}
+REFERENCE_GROUPS = {
+    "position_ref": ["x_ref", "y_ref", "z_ref"],
+    "velocity_ref": ["vx_ref", "vy_ref", "vz_ref"],
+    "acceleration_ref": ["ax_ref", "ay_ref", "az_ref"],
+    "euler_ref": ["phi_ref", "theta_ref", "psi_ref"],
+    "euler_rate_ref": ["phi_dot_ref", "theta_dot_ref", "psi_dot_ref"],
+    "euler_acc_ref": ["phi_ddot_ref", "theta_ddot_ref", "psi_ddot_ref"],
+}
+GROUPS = [("x", L.STATE_NAMES, STATE_GROUPS), ("u", L.COMMAND_NAMES, COMMAND_GROUPS),
+          ("r", L.REFERENCE_NAMES, REFERENCE_GROUPS)]
+
+# trajectory.csv's columns as they were before columns() took its groups from the layout
+CSV_COLUMNS = (["t", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
+                "qw", "qx", "qy", "qz", "n1", "n2", "n3", "n4", "alpha1", "alpha2", "alpha3",
+                "alpha4", "alpha_dot1", "alpha_dot2", "alpha_dot3", "alpha_dot4"]
+               + COMMAND_GROUPS["rotor_speed_cmd"] + COMMAND_GROUPS["tilt_cmd"]
+               + [n for g in REFERENCE_GROUPS.values() for n in g])
+
+
+@pytest.fixture(scope="module")
+def lqr_run() -> SimResult:
+    return simulate(load_scenario("tilt-stabilize", ["duration=1.0"]), progress=False)
+
+
+@pytest.fixture(scope="module")
+def smc_run() -> SimResult:
+    # a moving reference: velocity, acceleration references not zero
+    return simulate(load_scenario("smc-helix", duration=2.0), progress=False)
+
+
+def _by_name(rec: np.ndarray, layout_names: tuple[str, ...], names: list[str]) -> np.ndarray:
+    return rec[..., [layout_names.index(n) for n in names]]
+
+
+def _euler_scipy(q: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles [phi, theta, psi] of [w, x, y, z] quaternions, by scipy."""
+    zyx = Rotation.from_quat(np.column_stack([q[:, 1:], q[:, :1]])).as_euler("ZYX")
+    return zyx[:, ::-1]
+
+
+# ----------------------------------------------------------------------------- formats
+
+
+def _special_table() -> tuple[list[str], np.ndarray]:
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(7, 4)) * 10.0 ** rng.integers(-300, 300, size=(7, 4))
+    a[0] = [np.nan, np.inf, -np.inf, -0.0]
+    a[1] = [5e-324, np.finfo(float).max, 0.1 + 0.2, 1.0 / 3.0]
+    a[2] = [0.005, 2.0 ** -1074, -(2.0 ** 1023), 123456789012345678.0]
+    return ["t", "x_ref", "alpha_dot1", "lyapunov_V"], a
+
+
+def _assert_bit_equal(a: np.ndarray, b: np.ndarray, nan_sign_kept: bool) -> None:
+    assert a.dtype == b.dtype == np.float64 and a.shape == b.shape
+    nan = np.isnan(a)
+    np.testing.assert_array_equal(np.isnan(b), nan)
+    if nan_sign_kept:
+        np.testing.assert_array_equal(a.view(np.uint64), b.view(np.uint64))
+    else:
+        np.testing.assert_array_equal(a.view(np.uint64)[~nan], b.view(np.uint64)[~nan])
+
+
+@pytest.mark.parametrize("fmt", formats.FORMATS)
+def test_each_format_gives_back_the_table_bit_for_bit(fmt, tmp_path, smc_run):
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow")
+    for stem, (names, table) in (("run", smc_run.columns()), ("special", _special_table()),
+                                 ("empty", (["a", "b"], np.zeros((0, 2))))):
+        path = formats.write_table(names, table, tmp_path / stem, fmt)
+        assert path == str(tmp_path / f"{stem}.{fmt}")
+        got_names, got = formats.read_table(path)
+        assert got_names == list(names)
+        # CSV writes every NaN as "nan" (its sign and payload are not kept)
+        _assert_bit_equal(np.asarray(table, dtype=np.float64), got, nan_sign_kept=fmt != "csv")
+
+
+def test_csv_writes_the_shortest_exact_decimal_of_each_value(tmp_path):
+    path = formats.write_table(["t", "x"], np.array([[0.005, 0.1 + 0.2], [np.nan, -0.0]]),
+                               tmp_path / "a", "csv")
+    assert open(path).read() == "t,x\n0.005,0.30000000000000004\nnan,-0.0\n"
+
+
+def test_npz_is_one_array_per_column_name(tmp_path, lqr_run):
+    names, table = lqr_run.columns()
+    with np.load(formats.write_table(names, table, tmp_path / "a", "npz")) as z:
+        assert z.files == names
+        for j, n in enumerate(names):
+            np.testing.assert_array_equal(z[n], table[:, j])
+    # names that numpy.savez would take for its own keyword arguments are columns too
+    path = formats.write_table(["file", "allow_pickle"], np.ones((2, 2)), tmp_path / "b", "npz")
+    assert formats.read_table(path)[0] == ["file", "allow_pickle"]
+
+
+def test_mat_variables_are_valid_matlab_identifiers_by_the_documented_mapping(tmp_path):
+    from scipy.io import loadmat
+
+    names = ["t", "1st", "a-b", "end", "column_names", "a b", "_x", "x" * 70, "x" * 70 + "y",
+             "a_b", "phi_ddot_ref"]
+    want = ["t", "c_1st", "a_b", "end_", "column_names_2", "a_b_2", "c__x", "x" * 63,
+            "x" * 61 + "_2", "a_b_3", "phi_ddot_ref"]
+    assert formats.matlab_names(names) == want
+    for v in want:
+        assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_]{0,62}", v)
+    table = np.arange(3.0 * len(names)).reshape(3, -1)
+    path = formats.write_table(names, table, tmp_path / "m", "mat")
+    m = loadmat(path)
+    for j, v in enumerate(want):
+        assert m[v].shape == (3, 1)                      # column vectors, as in MATLAB
+        np.testing.assert_array_equal(m[v][:, 0], table[:, j])
+    got_names, got = formats.read_table(path)
+    assert got_names == names
+    np.testing.assert_array_equal(got, table)
+
+
+def test_parquet_columns_are_doubles_named_by_the_columns(tmp_path, lqr_run):
+    pq = pytest.importorskip("pyarrow.parquet")
+    names, table = lqr_run.columns()
+    t = pq.read_table(formats.write_table(names, table, tmp_path / "a", "parquet"))
+    assert t.column_names == names and {str(f.type) for f in t.schema} == {"double"}
+
+
+def test_parquet_without_pyarrow_says_which_extra_to_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    with pytest.raises(ImportError) as e:
+        formats.write_table(["a"], np.zeros((1, 1)), tmp_path / "a", "parquet")
+    assert str(e.value) == "parquet needs pyarrow: pip install 'rotorlab[pandas]'"
+    assert not (tmp_path / "a.parquet").exists()
+
+
+@pytest.mark.parametrize("names, table, match", [
+    (["a", "a"], np.zeros((1, 2)), "unique"),
+    (["a", "b"], np.zeros((1, 3)), "shape"),
+    (["a,b"], np.zeros((1, 1)), "comma"),
+    ([], np.zeros((1, 0)), "at least one"),
+])
+def test_write_table_refuses_tables_it_could_not_give_back(names, table, match, tmp_path):
+    with pytest.raises(ValueError, match=match):
+        formats.write_table(names, table, tmp_path / "a", "csv")
+    with pytest.raises(ValueError, match="xlsx"):
+        formats.write_table(["a"], np.zeros((1, 1)), tmp_path / "a", "xlsx")

@@ -79,6 +79,96 @@ def _euler_scipy(q: np.ndarray) -> np.ndarray:
     return zyx[:, ::-1]
 
 
+# ----------------------------------------------------------------------------- accessors
+
+
+@pytest.mark.parametrize("run", ["lqr_run", "smc_run"])
+def test_every_accessor_is_the_columns_its_layout_names_give(run, request):
+    res = request.getfixturevalue(run)
+    covered = {"x": [], "u": [], "r": []}
+    for array, layout_names, groups in GROUPS:
+        rec = getattr(res, array)
+        for accessor, names in groups.items():
+            got = getattr(res, accessor)
+            np.testing.assert_array_equal(got, _by_name(rec, layout_names, names), accessor)
+            assert got.shape == (len(res.t), len(names))
+            covered[array] += [layout_names.index(n) for n in names]
+    # together the groups name every column of x, u and r exactly once
+    assert sorted(covered["x"]) == list(range(L.NX))
+    assert sorted(covered["u"]) == list(range(L.NU))
+    assert sorted(covered["r"]) == list(range(L.NR))
+    # the references really move in the helix: the accessors are not all zeros
+    if run == "smc_run":
+        assert np.abs(res.velocity_ref).max() > 0.1 and np.abs(res.acceleration_ref).max() > 0
+
+
+def test_euler_is_quat_to_euler_of_each_sample_and_scipys_zyx_angles(lqr_run):
+    res = lqr_run
+    q = _by_name(res.x, L.STATE_NAMES, STATE_GROUPS["quaternion"])
+    one_by_one = np.array([quat_to_euler(*row) for row in q])
+    np.testing.assert_array_equal(res.euler, one_by_one)
+    np.testing.assert_allclose(res.euler, _euler_scipy(q), rtol=0, atol=1e-12)
+    assert np.abs(res.euler).max() > 0.1
+
+
+def test_diagnostics_by_name_follow_the_controllers_names(lqr_run, smc_run):
+    for res, kind in ((lqr_run, "lqr"), (smc_run, "smc")):
+        assert res.aux_names == AUX_NAMES[kind]
+        for i, name in enumerate(AUX_NAMES[kind]):
+            np.testing.assert_array_equal(res.diagnostic(name), res.aux[:, i])
+    assert smc_run.diagnostic("lyapunov_V").shape == (len(smc_run.t),)
+    assert np.all(smc_run.diagnostic("lyapunov_V") >= 0.0)
+    with pytest.raises(KeyError, match="lyapunov_V"):
+        lqr_run.diagnostic("lyapunov_V")   # the message lists what there is instead...
+    with pytest.raises(KeyError, match="Fz_cmd"):
+        lqr_run.diagnostic("nope")         # ... the LQR's names
+
+
+def test_names_supplied_for_the_diagnostics_name_their_columns_everywhere(lqr_run):
+    # what a controller plug-in would do: give its own aux names
+    mine = tuple(f"d{i}" for i in range(L.NAUX))
+    res = dataclasses.replace(lqr_run, aux_names=mine)
+    np.testing.assert_array_equal(res.diagnostic("d2"), lqr_run.aux[:, 2])
+    names, _ = res.columns()
+    assert names[-L.NAUX:] == list(mine)
+    with pytest.raises(ValueError, match="aux_names"):
+        dataclasses.replace(lqr_run, aux_names=("too", "few"))
+
+
+@pytest.mark.parametrize("run", ["lqr_run", "smc_run"])
+def test_columns_are_the_trajectory_csv_columns_from_the_named_accessors(run, request):
+    res = request.getfixturevalue(run)
+    names, table = res.columns()
+    assert names == CSV_COLUMNS + list(res.aux_names)
+    assert table.shape == (len(res.t), len(names))
+    np.testing.assert_array_equal(table[:, 0], res.t)
+    np.testing.assert_array_equal(table[:, names.index("phi"):names.index("psi") + 1],
+                                  res.euler)
+    for array, layout_names, _ in GROUPS:
+        for j, n in enumerate(layout_names):
+            np.testing.assert_array_equal(table[:, names.index(n)], getattr(res, array)[:, j])
+    for j, n in enumerate(res.aux_names):
+        np.testing.assert_array_equal(table[:, names.index(n)], res.aux[:, j])
+
+
+def test_to_pandas_is_the_columns_table_indexed_by_time(smc_run):
+    pd = pytest.importorskip("pandas")
+    names, table = smc_run.columns()
+    df = smc_run.to_pandas()
+    assert isinstance(df, pd.DataFrame)
+    assert df.index.name == "t" and list(df.columns) == names[1:]
+    np.testing.assert_array_equal(df.index.to_numpy(), smc_run.t)
+    np.testing.assert_array_equal(df.to_numpy(), table[:, 1:])
+    np.testing.assert_array_equal(df["lyapunov_V"].to_numpy(), smc_run.diagnostic("lyapunov_V"))
+
+
+def test_to_pandas_without_pandas_says_which_extra_to_install(lqr_run, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)   # import pandas -> ImportError
+    with pytest.raises(ImportError) as e:
+        lqr_run.to_pandas()
+    assert str(e.value) == "to_pandas needs pandas: pip install 'rotorlab[pandas]'"
+
+
 # ----------------------------------------------------------------------------- formats
 
 
@@ -180,3 +270,34 @@ def test_write_table_refuses_tables_it_could_not_give_back(names, table, match, 
         formats.write_table(names, table, tmp_path / "a", "csv")
     with pytest.raises(ValueError, match="xlsx"):
         formats.write_table(["a"], np.zeros((1, 1)), tmp_path / "a", "xlsx")
+
+
+# ----------------------------------------------------------------------------- batches
+
+
+@pytest.fixture(scope="module")
+def failing_batch():
+    """Four vehicles of tilt-stabilize: 0 and 3 nominal, 1 with a NaN initial position
+    (non-finite at once), 2 upside down (flips at the first check)."""
+    sc = load_scenario("tilt-stabilize", duration=1.0)
+    flip = sc.with_values(**{"initial.attitude_deg": [170.0, 0.0, 0.0]})
+    X0 = np.tile(sc.x0, (4, 1))
+    X0[1, L.STATE_NAMES.index("x")] = np.nan
+    X0[2] = flip.x0
+    return sc, flip, X0, simulate_batch(sc, x0=X0, record="full")
+
+
+def test_batch_accessors_are_the_named_columns_with_a_vehicle_axis(failing_batch):
+    sc, _, X0, b = failing_batch
+    for array, layout_names, groups in GROUPS:
+        for accessor, names in groups.items():
+            np.testing.assert_array_equal(getattr(b, accessor),
+                                          _by_name(getattr(b, array), layout_names, names))
+    q = _by_name(b.x[0], L.STATE_NAMES, STATE_GROUPS["quaternion"])
+    np.testing.assert_array_equal(b.euler[0], np.array([quat_to_euler(*row) for row in q]))
+    assert b.aux_names == AUX_NAMES["lqr"]
+    np.testing.assert_array_equal(b.diagnostic("Fz_cmd"), b.aux[:, :, 2])
+    # vehicle 0 is the scenario's own: every accessor equals its single run
+    alone = simulate(sc, progress=False)
+    for accessor in [*STATE_GROUPS, *COMMAND_GROUPS, *REFERENCE_GROUPS, "euler"]:
+        np.testing.assert_array_equal(getattr(b, accessor)[0], getattr(alone, accessor))

@@ -18,7 +18,7 @@ from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import CONTROLLER_KINDS, NSUM, run_batch
-from .results import BatchResult
+from .results import BatchResult, aux_names_for
 from .simulate import limits_vector
 
 
@@ -67,7 +67,9 @@ class PreparedBatch:
         run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
                self.n_steps, self.control_every, self.sample_every, self.limits, rec_x, rec_u,
                rec_r, rec_aux, summary, status, steps, n_rec)
-        out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
+        kind = {v: k for k, v in CONTROLLER_KINDS.items()}.get(self.ctrl_kind, "")
+        out = BatchResult(final_state=X, status=status, steps=steps, summary=summary,
+                          aux_names=aux_names_for(kind))
         if self.sample_every:
             m = int(n_rec.max()) if n else 0
             out.t = np.arange(m) * self.sample_every * self.dt

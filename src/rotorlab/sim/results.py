@@ -1,14 +1,23 @@
 """What a run leaves: its :class:`Status`, the recorded :class:`SimResult` of one vehicle and
-the :class:`BatchResult` of many."""
+the :class:`BatchResult` of many.
+
+Both carry the same labelled accessors of their recordings (``velocity``, ``tilt_cmd``,
+``euler_ref``, ``diagnostic("lyapunov_V")``, ...), each a view of the columns that
+``rotorlab.layout`` declares for it: of shape ``(n, k)`` for a run of ``n`` samples and
+``(B, n, k)`` for a recorded batch of ``B`` vehicles. World frame NED, body frame FRD, Euler
+ZYX, SI units.
+"""
 
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from .. import layout as L
+from .._jit import jit_alloc
 from ..frames import quat_to_euler
 from ..scenarios.scenario import Scenario
 from .closed_loop import S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES
@@ -41,8 +50,186 @@ AUX_NAMES = {
 """Names of the controller diagnostics columns (body wrench in FRD, N and N m)."""
 
 
+def aux_names_for(controller_kind: str) -> tuple[str, ...]:
+    """Names of the ``layout.NAUX`` diagnostics columns of a controller kind: ``AUX_NAMES``,
+    or ``aux1 .. aux8`` for a kind without names (open loop)."""
+    names = AUX_NAMES.get(controller_kind)
+    return names if names is not None else tuple(f"aux{i + 1}" for i in range(L.NAUX))
+
+
+# the slices of each group, from the layout's index constants
+_POS = slice(L.PX, L.PZ + 1)
+_VEL = slice(L.VX, L.VZ + 1)
+_QUAT = slice(L.QW, L.QZ + 1)
+_OMEGA = slice(L.WX, L.WZ + 1)
+_ROTOR = slice(L.ROTOR0, L.TILT0)
+_TILT = slice(L.TILT0, L.TILT_RATE0)
+_TILT_RATE = slice(L.TILT_RATE0, L.NX)
+_CMD_ROTOR = slice(L.CMD_ROTOR0, L.CMD_TILT0)
+_CMD_TILT = slice(L.CMD_TILT0, L.NU)
+_R_POS = slice(L.R_POS0, L.R_VEL0)
+_R_VEL = slice(L.R_VEL0, L.R_ACC0)
+_R_ACC = slice(L.R_ACC0, L.R_ATT0)
+_R_ATT = slice(L.R_ATT0, L.R_ATT_RATE0)
+_R_ATT_RATE = slice(L.R_ATT_RATE0, L.R_ATT_ACC0)
+_R_ATT_ACC = slice(L.R_ATT_ACC0, L.NR)
+
+EULER_NAMES = ("phi", "theta", "psi")
+"""Column names of the Euler angles (``euler``) in ``columns()``."""
+
+
+@jit_alloc
+def _euler_rows(q: np.ndarray) -> np.ndarray:
+    # quat_to_euler of each row of q (m, 4)
+    out = np.empty((q.shape[0], 3))
+    for i in range(q.shape[0]):
+        phi, theta, psi = quat_to_euler(q[i, 0], q[i, 1], q[i, 2], q[i, 3])
+        out[i, 0] = phi
+        out[i, 1] = theta
+        out[i, 2] = psi
+    return out
+
+
+def _euler_of(q: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles ``(..., 3)`` of quaternions ``(..., 4)``, rad (``quat_to_euler``);
+    NaN where a quaternion is not finite (a batch's unrecorded samples)."""
+    flat = q.reshape(-1, 4)
+    out = np.full((len(flat), 3), np.nan)
+    good = np.all(np.isfinite(flat), axis=1)
+    if np.any(good):
+        out[good] = _euler_rows(np.ascontiguousarray(flat[good]))
+    return out.reshape(q.shape[:-1] + (3,))
+
+
+class Recordings:
+    """Labelled accessors of recorded states ``x``, commands ``u``, references ``r`` and
+    controller diagnostics ``aux``, shared by :class:`SimResult` (shapes ``(n, k)``, ``n``
+    samples) and :class:`BatchResult` (``(B, n, k)``, a leading vehicle axis). Each is a view
+    of the recording's columns named in ``rotorlab.layout`` (``euler``: a new array). World
+    frame NED, body frame FRD, Euler ZYX (``R = Rz(psi) Ry(theta) Rx(phi)``), SI units."""
+
+    aux_names: tuple[str, ...]
+
+    def _recording(self, name: str) -> np.ndarray:
+        raise NotImplementedError
+
+    # --- state (layout.STATE_NAMES) ----------------------------------------------------
+    @property
+    def position(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) position of the centre of mass in the world
+        frame NED ``[x, y, z]``, m (``z`` positive down)."""
+        return self._recording("x")[..., _POS]
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) velocity in the world frame NED
+        ``[vx, vy, vz]``, m/s."""
+        return self._recording("x")[..., _VEL]
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) attitude quaternion ``[qw, qx, qy, qz]`` (unit,
+        rotates body FRD vectors into the world frame NED), dimensionless."""
+        return self._recording("x")[..., _QUAT]
+
+    @property
+    def euler(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) ZYX Euler angles ``[phi, theta, psi]`` of the
+        body FRD relative to the world NED, rad, from ``quaternion``
+        (``frames.quat_to_euler``; ``theta`` in [-pi/2, pi/2], ``psi`` in [-pi, pi]); NaN
+        where the quaternion is not finite. A new array, not a view."""
+        return _euler_of(self.quaternion)
+
+    @property
+    def body_rates(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) body rates ``[p, q, r]`` in the body frame FRD,
+        rad/s. With the papers' small-angle kinematics (eq. 9, model option
+        ``small_angle``) these slots hold the Euler rates ``[phi_dot, theta_dot, psi_dot]``
+        instead (``models.dynamics``)."""
+        return self._recording("x")[..., _OMEGA]
+
+    @property
+    def rotor_speed(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) rotor speeds ``[n1 .. n4]``, rad/s
+        (non-negative; rotor ``i`` spins in the direction of its ``spin`` parameter)."""
+        return self._recording("x")[..., _ROTOR]
+
+    @property
+    def tilt(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) tilt angles ``[alpha1 .. alpha4]`` of the rotors
+        about their arms, rad."""
+        return self._recording("x")[..., _TILT]
+
+    @property
+    def tilt_rate(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) tilt rates ``[alpha_dot1 .. alpha_dot4]``,
+        rad/s."""
+        return self._recording("x")[..., _TILT_RATE]
+
+    # --- command (layout.COMMAND_NAMES), held at each sample ---------------------------
+    @property
+    def rotor_speed_cmd(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) rotor speed commands ``[n1_cmd .. n4_cmd]``,
+        rad/s."""
+        return self._recording("u")[..., _CMD_ROTOR]
+
+    @property
+    def tilt_cmd(self) -> np.ndarray:
+        """``(n, 4)`` (batch ``(B, n, 4)``) tilt commands ``[alpha1_cmd .. alpha4_cmd]``,
+        rad."""
+        return self._recording("u")[..., _CMD_TILT]
+
+    # --- reference (layout.REFERENCE_NAMES) --------------------------------------------
+    @property
+    def position_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference position in the world frame NED
+        ``[x_ref, y_ref, z_ref]``, m."""
+        return self._recording("r")[..., _R_POS]
+
+    @property
+    def velocity_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference velocity in the world frame NED
+        ``[vx_ref, vy_ref, vz_ref]``, m/s."""
+        return self._recording("r")[..., _R_VEL]
+
+    @property
+    def acceleration_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference acceleration in the world frame NED
+        ``[ax_ref, ay_ref, az_ref]``, m/s^2."""
+        return self._recording("r")[..., _R_ACC]
+
+    @property
+    def euler_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference attitude, ZYX Euler angles
+        ``[phi_ref, theta_ref, psi_ref]`` of body FRD relative to world NED, rad."""
+        return self._recording("r")[..., _R_ATT]
+
+    @property
+    def euler_rate_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference Euler rates
+        ``[phi_dot_ref, theta_dot_ref, psi_dot_ref]``, rad/s."""
+        return self._recording("r")[..., _R_ATT_RATE]
+
+    @property
+    def euler_acc_ref(self) -> np.ndarray:
+        """``(n, 3)`` (batch ``(B, n, 3)``) reference Euler accelerations
+        ``[phi_ddot_ref, theta_ddot_ref, psi_ddot_ref]``, rad/s^2."""
+        return self._recording("r")[..., _R_ATT_ACC]
+
+    # --- controller diagnostics -------------------------------------------------------
+    def diagnostic(self, name: str) -> np.ndarray:
+        """``(n,)`` (batch ``(B, n)``) controller diagnostic ``name``, one of
+        ``aux_names`` (``AUX_NAMES`` of the controller: sliding surfaces and
+        ``lyapunov_V`` for SMC; the commanded body wrench in FRD, N and N m, for LQR;
+        ``alloc_flags``: the allocation's flag bits as a float)."""
+        names = tuple(self.aux_names)
+        if name not in names:
+            raise KeyError(f"no diagnostic {name!r}; this controller's are {', '.join(names)}")
+        return self._recording("aux")[..., names.index(name)]
+
+
 @dataclass
-class SimResult:
+class SimResult(Recordings):
     """Recorded run.
 
     Attributes:
@@ -50,10 +237,12 @@ class SimResult:
         x: states ``(n, NX)`` (``layout.STATE_NAMES``).
         u: commands held at each sample ``(n, NU)``.
         r: references ``(n, NR)`` (``layout.REFERENCE_NAMES``).
-        aux: controller diagnostics ``(n, NAUX)`` (``AUX_NAMES``).
+        aux: controller diagnostics ``(n, NAUX)`` (named by ``aux_names``).
         status: how the run ended.  message: status text with the time of the failure.
         scenario: what ran.  steps: plant steps taken.
         summary: the kernel's running summary (see ``closed_loop.S_*``).
+        aux_names: names of the ``aux`` columns (default: ``aux_names_for`` the scenario's
+            ``controller_kind``).
     """
 
     t: np.ndarray
@@ -66,34 +255,47 @@ class SimResult:
     scenario: Scenario
     steps: int
     summary: np.ndarray = field(repr=False)
+    aux_names: tuple[str, ...] = None  # type: ignore[assignment]  # filled in __post_init__
+
+    def __post_init__(self) -> None:
+        if self.aux_names is None:
+            self.aux_names = aux_names_for(self.scenario.controller_kind)
+        self.aux_names = tuple(self.aux_names)
+        if len(self.aux_names) != L.NAUX:
+            raise ValueError(f"aux_names must name {L.NAUX} columns, got {self.aux_names}")
+
+    def _recording(self, name: str) -> np.ndarray:
+        return getattr(self, name)
 
     @property
     def ok(self) -> bool:
         """True when the run completed."""
         return self.status is Status.OK
 
-    @property
-    def euler(self) -> np.ndarray:
-        """Euler angles ``(n, 3)`` ``[phi, theta, psi]``, rad."""
-        q = self.x[:, L.QW:L.QZ + 1]
-        return np.array([quat_to_euler(*row) for row in q]) if len(q) else np.zeros((0, 3))
-
-    @property
-    def position(self) -> np.ndarray:
-        """Positions ``(n, 3)``, m, NED."""
-        return self.x[:, L.PX:L.PZ + 1]
-
     def columns(self) -> tuple[list[str], np.ndarray]:
-        """Column names and the table written to ``trajectory.csv``."""
-        eul = self.euler
-        names = ["t", "x", "y", "z", "phi", "theta", "psi", "vx", "vy", "vz", "p", "q", "r",
-                 "qw", "qx", "qy", "qz"] + list(L.STATE_NAMES[L.ROTOR0:]) + list(
-                     L.COMMAND_NAMES) + list(L.REFERENCE_NAMES) + list(
-                         AUX_NAMES[self.scenario.controller_kind])
+        """Column names and the table written to ``trajectory.csv``: ``t`` (s), position,
+        Euler angles, velocity, body rates, quaternion, actuator states, commands,
+        references, diagnostics (each group's names from ``rotorlab.layout``)."""
+        S = L.STATE_NAMES
+        names = (["t"] + list(S[_POS]) + list(EULER_NAMES) + list(S[_VEL]) + list(S[_OMEGA])
+                 + list(S[_QUAT]) + list(S[L.ROTOR0:]) + list(L.COMMAND_NAMES)
+                 + list(L.REFERENCE_NAMES) + list(self.aux_names))
         table = np.column_stack([
-            self.t, self.x[:, 0:3], eul, self.x[:, 3:6], self.x[:, 10:13], self.x[:, 6:10],
-            self.x[:, L.ROTOR0:], self.u, self.r, self.aux])
+            self.t, self.position, self.euler, self.velocity, self.body_rates,
+            self.quaternion, self.x[:, L.ROTOR0:], self.u, self.r, self.aux])
         return names, table
+
+    def to_pandas(self) -> Any:
+        """The ``columns()`` table as a ``pandas.DataFrame`` indexed by time ``t`` (s), one
+        column per name of ``columns()`` after ``t``, same units. Needs the optional
+        ``pandas`` extra."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("to_pandas needs pandas: pip install 'rotorlab[pandas]'") from e
+        names, table = self.columns()
+        return pd.DataFrame(table[:, 1:], columns=names[1:],
+                            index=pd.Index(table[:, 0], name=names[0]))
 
     def write(self, out_dir: str, plots: bool = True) -> list[str]:
         """Write ``trajectory.csv``, ``metrics.json``, ``scenario.toml`` and figures into
@@ -104,17 +306,19 @@ class SimResult:
 
 
 @dataclass
-class BatchResult:
+class BatchResult(Recordings):
     """Outcome of a batch.
 
     Attributes:
         final_state: ``(B, NX)`` state of each vehicle at its last step.
-        status: ``(B,)`` :class:`Status` codes (0 ok; see ``closed_loop.STATUS_*``).
+        status: ``(B,)`` :class:`Status` codes (0 ok; see ``closed_loop.STATUS_*``;
+            ``statuses()`` gives the enums).
         steps: ``(B,)`` plant steps each vehicle took.
         summary: ``(B, NSUM)`` running summary, sampled at every controller update.
         t: sample times, s, when recorded; ``x``, ``u``, ``r``, ``aux``: ``(B, n, ...)``
             recordings or ``None`` with ``record="summary"``.
         n_recorded: ``(B,)`` samples recorded per vehicle (fewer after a failure).
+        aux_names: names of the ``aux`` columns (``aux_names_for`` the controller).
     """
 
     final_state: np.ndarray
@@ -127,6 +331,14 @@ class BatchResult:
     r: np.ndarray | None = None
     aux: np.ndarray | None = None
     n_recorded: np.ndarray | None = None
+    aux_names: tuple[str, ...] = tuple(f"aux{i + 1}" for i in range(L.NAUX))
+
+    def _recording(self, name: str) -> np.ndarray:
+        a = getattr(self, name)
+        if a is None:
+            raise ValueError("this batch kept no trajectories (record=\"summary\"); run it "
+                             "with record=\"full\" for its recordings")
+        return a
 
     @property
     def ok(self) -> np.ndarray:
@@ -134,7 +346,7 @@ class BatchResult:
         return self.status == 0
 
     def statuses(self) -> list[Status]:
-        """Status of each vehicle."""
+        """:class:`Status` of each vehicle."""
         return [_STATUS_CODES[int(s)] for s in self.status]
 
     @property

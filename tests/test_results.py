@@ -301,3 +301,51 @@ def test_batch_accessors_are_the_named_columns_with_a_vehicle_axis(failing_batch
     alone = simulate(sc, progress=False)
     for accessor in [*STATE_GROUPS, *COMMAND_GROUPS, *REFERENCE_GROUPS, "euler"]:
         np.testing.assert_array_equal(getattr(b, accessor)[0], getattr(alone, accessor))
+
+
+def test_failed_vehicles_are_nan_after_their_last_sample_and_not_ok(failing_batch):
+    sc, _, X0, b = failing_batch
+    n = len(b.t)
+    assert n == sc.n_steps // sc.sample_every + 1
+    assert b.statuses() == [Status.OK, Status.NONFINITE, Status.FLIP, Status.OK]
+    assert list(b.ok) == [True, False, False, True]
+    assert list(b.n_recorded) == [n, 1, 2, n]
+    for v in range(4):
+        k = int(b.n_recorded[v])
+        for rec in (b.x, b.u, b.r, b.aux):
+            assert np.isnan(rec[v, k:]).all()
+        assert np.isnan(b.times[v, k:]).all() and np.isfinite(b.times[v, :k]).all()
+    # the recorded samples are the runs' own: finite but for vehicle 1's NaN start
+    for v in (0, 2, 3):
+        k = int(b.n_recorded[v])
+        for rec in (b.x, b.u, b.r, b.aux):
+            assert np.isfinite(rec[v, :k]).all()
+    assert np.isnan(b.x[1, 0, L.STATE_NAMES.index("x")])
+    # the accessors carry the NaN too, with a leading vehicle axis
+    assert b.velocity.shape == (4, n, 3) and np.isnan(b.velocity[2, 2:]).all()
+    assert b.euler.shape == (4, n, 3) and np.isnan(b.euler[1, 1:]).all()
+
+
+def test_a_failed_vehicles_samples_and_times_are_its_run_alone(failing_batch):
+    _, flip, _, b = failing_batch
+    alone = simulate(flip, progress=False)
+    assert alone.status is Status.FLIP
+    k = int(b.n_recorded[2])
+    assert k == len(alone.t)
+    np.testing.assert_array_equal(b.times[2, :k], alone.t)   # the failing step's time last
+    np.testing.assert_array_equal(b.x[2, :k], alone.x)
+    np.testing.assert_array_equal(b.euler[2, :k], alone.euler)
+
+
+def test_final_reference_is_the_last_recorded_reference_also_without_a_recording(
+        failing_batch):
+    sc, _, X0, b = failing_batch
+    last = np.array([b.r[v, k - 1] for v, k in enumerate(b.n_recorded)])
+    np.testing.assert_array_equal(b.final_reference, last)
+    summary_only = simulate_batch(sc, x0=X0, record="summary")
+    np.testing.assert_array_equal(summary_only.final_reference, b.final_reference)
+    np.testing.assert_array_equal(b.references, np.tile(sc.reference, (4, 1)))
+    pos = _by_name(b.final_state, L.STATE_NAMES, STATE_GROUPS["position"])
+    ref = _by_name(last, L.REFERENCE_NAMES, REFERENCE_GROUPS["position_ref"])
+    np.testing.assert_array_equal(b.final_position_error,
+                                  np.sqrt(np.sum((pos - ref) ** 2, axis=1)))

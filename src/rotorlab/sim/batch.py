@@ -18,7 +18,7 @@ from ..params import derive
 from ..references import NRP, REFERENCE_KINDS
 from ..scenarios.scenario import Scenario
 from .closed_loop import CONTROLLER_KINDS, NSUM, run_batch
-from .results import BatchResult, aux_names_for
+from .results import BatchResult, aux_names_for, reference_at
 from .simulate import limits_vector
 
 
@@ -69,13 +69,27 @@ class PreparedBatch:
                rec_r, rec_aux, summary, status, steps, n_rec)
         kind = {v: k for k, v in CONTROLLER_KINDS.items()}.get(self.ctrl_kind, "")
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary,
+                          references=self.R.copy(),
+                          final_reference=reference_at(self.ref_kind, self.R, steps * self.dt),
                           aux_names=aux_names_for(kind))
         if self.sample_every:
             m = int(n_rec.max()) if n else 0
             out.t = np.arange(m) * self.sample_every * self.dt
-            out.x, out.u = rec_x[:, :m], rec_u[:, :m]
-            out.r, out.aux = rec_r[:, :m], rec_aux[:, :m]
+            # a vehicle's samples after its last (a failed one's) are NaN, not the buffers'
+            # zeros, so that no figure mistakes them for a vehicle at rest at the origin
+            unrecorded = np.arange(m)[None, :] >= n_rec[:, None]
+            recs = []
+            for rec in (rec_x, rec_u, rec_r, rec_aux):
+                rec = rec[:, :m]
+                rec[unrecorded] = np.nan
+                recs.append(rec)
+            out.x, out.u, out.r, out.aux = recs
             out.n_recorded = n_rec
+            # a failed vehicle's last sample is its failing state, at its failing step
+            times = np.where(unrecorded, np.nan, out.t[None, :])
+            failed = (status != 0) & (n_rec > 0)
+            times[failed, n_rec[failed] - 1] = steps[failed] * self.dt
+            out.times = times
         return out
 
 

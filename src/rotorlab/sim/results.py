@@ -19,6 +19,8 @@ import numpy as np
 from .. import layout as L
 from .._jit import jit_alloc
 from ..frames import quat_to_euler
+from ..group import load_rows, store_rows
+from ..references import NRP, reference
 from ..scenarios.scenario import Scenario
 from .closed_loop import S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES
 
@@ -88,6 +90,27 @@ def _euler_rows(q: np.ndarray) -> np.ndarray:
         out[i, 1] = theta
         out[i, 2] = psi
     return out
+
+
+@jit_alloc
+def _reference_rows(kind: int, Rp: np.ndarray, t: np.ndarray) -> np.ndarray:
+    # the kernels' reference of each row of Rp (B, NRP) at time t[b]
+    G = np.zeros((NRP + L.NR) * L.LANES)
+    out = np.empty((Rp.shape[0], L.NR))
+    for b in range(Rp.shape[0]):
+        load_rows(G, 0, 0, Rp[b])
+        reference(t[b], kind, G, 0, 0, NRP)
+        store_rows(G, 0, NRP, out[b])
+    return out
+
+
+def reference_at(kind: int, Rp: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``(B, NR)`` reference (``layout.REFERENCE_NAMES``) that the closed loop gives vehicle
+    ``b`` at time ``t[b]`` (s): reference kind ``kind`` (``references.REFERENCE_KINDS``),
+    parameters ``Rp[b]`` (``(B, NRP)``)."""
+    Rp = np.ascontiguousarray(np.atleast_2d(Rp), dtype=np.float64)
+    t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64), len(Rp)))
+    return _reference_rows(int(kind), Rp, t)
 
 
 def _euler_of(q: np.ndarray) -> np.ndarray:
@@ -316,8 +339,15 @@ class BatchResult(Recordings):
         steps: ``(B,)`` plant steps each vehicle took.
         summary: ``(B, NSUM)`` running summary, sampled at every controller update.
         t: sample times, s, when recorded; ``x``, ``u``, ``r``, ``aux``: ``(B, n, ...)``
-            recordings or ``None`` with ``record="summary"``.
+            recordings or ``None`` with ``record="summary"``. A vehicle's samples beyond its
+            ``n_recorded`` (after its failure) are NaN.
         n_recorded: ``(B,)`` samples recorded per vehicle (fewer after a failure).
+        times: ``(B, n)`` each vehicle's sample times, s, when recorded: ``t``, but a
+            failed vehicle's last sample at its failing step and NaN beyond ``n_recorded``.
+        references: ``(B, NRP)`` each vehicle's reference parameters
+            (``rotorlab.references``).
+        final_reference: ``(B, NR)`` the reference each vehicle had at its last step
+            (``layout.REFERENCE_NAMES``).
         aux_names: names of the ``aux`` columns (``aux_names_for`` the controller).
     """
 
@@ -331,6 +361,9 @@ class BatchResult(Recordings):
     r: np.ndarray | None = None
     aux: np.ndarray | None = None
     n_recorded: np.ndarray | None = None
+    times: np.ndarray | None = None
+    references: np.ndarray | None = None
+    final_reference: np.ndarray | None = None
     aux_names: tuple[str, ...] = tuple(f"aux{i + 1}" for i in range(L.NAUX))
 
     def _recording(self, name: str) -> np.ndarray:
@@ -363,3 +396,12 @@ class BatchResult(Recordings):
     def attitude_rmse(self) -> np.ndarray:
         """``(B,)`` RMS attitude error angle, rad."""
         return np.sqrt(self.summary[:, S_ATT_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+
+    @property
+    def final_position_error(self) -> np.ndarray:
+        """``(B,)`` distance from each vehicle's final position to its reference position at
+        its last step, m; NaN when the batch did not keep ``final_reference``."""
+        if self.final_reference is None:
+            return np.full(len(self.final_state), np.nan)
+        d = self.final_state[:, _POS] - self.final_reference[:, _R_POS]
+        return np.sqrt(np.sum(d * d, axis=1))

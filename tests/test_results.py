@@ -287,22 +287,6 @@ def failing_batch():
     return sc, flip, X0, simulate_batch(sc, x0=X0, record="full")
 
 
-def test_batch_accessors_are_the_named_columns_with_a_vehicle_axis(failing_batch):
-    sc, _, X0, b = failing_batch
-    for array, layout_names, groups in GROUPS:
-        for accessor, names in groups.items():
-            np.testing.assert_array_equal(getattr(b, accessor),
-                                          _by_name(getattr(b, array), layout_names, names))
-    q = _by_name(b.x[0], L.STATE_NAMES, STATE_GROUPS["quaternion"])
-    np.testing.assert_array_equal(b.euler[0], np.array([quat_to_euler(*row) for row in q]))
-    assert b.aux_names == AUX_NAMES["lqr"]
-    np.testing.assert_array_equal(b.diagnostic("Fz_cmd"), b.aux[:, :, 2])
-    # vehicle 0 is the scenario's own: every accessor equals its single run
-    alone = simulate(sc, progress=False)
-    for accessor in [*STATE_GROUPS, *COMMAND_GROUPS, *REFERENCE_GROUPS, "euler"]:
-        np.testing.assert_array_equal(getattr(b, accessor)[0], getattr(alone, accessor))
-
-
 def test_failed_vehicles_are_nan_after_their_last_sample_and_not_ok(failing_batch):
     sc, _, X0, b = failing_batch
     n = len(b.t)
@@ -337,6 +321,22 @@ def test_a_failed_vehicles_samples_and_times_are_its_run_alone(failing_batch):
     np.testing.assert_array_equal(b.euler[2, :k], alone.euler)
 
 
+def test_batch_accessors_are_the_named_columns_with_a_vehicle_axis(failing_batch):
+    sc, _, X0, b = failing_batch
+    for array, layout_names, groups in GROUPS:
+        for accessor, names in groups.items():
+            np.testing.assert_array_equal(getattr(b, accessor),
+                                          _by_name(getattr(b, array), layout_names, names))
+    q = _by_name(b.x[0], L.STATE_NAMES, STATE_GROUPS["quaternion"])
+    np.testing.assert_array_equal(b.euler[0], np.array([quat_to_euler(*row) for row in q]))
+    assert b.aux_names == AUX_NAMES["lqr"]
+    np.testing.assert_array_equal(b.diagnostic("Fz_cmd"), b.aux[:, :, 2])
+    # vehicle 0 is the scenario's own: every accessor equals its single run
+    alone = simulate(sc, progress=False)
+    for accessor in [*STATE_GROUPS, *COMMAND_GROUPS, *REFERENCE_GROUPS, "euler"]:
+        np.testing.assert_array_equal(getattr(b, accessor)[0], getattr(alone, accessor))
+
+
 def test_final_reference_is_the_last_recorded_reference_also_without_a_recording(
         failing_batch):
     sc, _, X0, b = failing_batch
@@ -349,3 +349,107 @@ def test_final_reference_is_the_last_recorded_reference_also_without_a_recording
     ref = _by_name(last, L.REFERENCE_NAMES, REFERENCE_GROUPS["position_ref"])
     np.testing.assert_array_equal(b.final_position_error,
                                   np.sqrt(np.sum((pos - ref) ** 2, axis=1)))
+
+
+def test_summary_table_settling_and_overshoot_are_the_metrics_of_the_run_alone():
+    sc = load_scenario("tilt-stabilize", duration=4.0)
+    b = simulate_batch(sc, 2, record="full")
+    m = compute_metrics(simulate(sc, progress=False))
+    table = b.summary_table(sc.settle_band)
+    for ax in ("x", "y", "z", "phi", "theta", "psi"):
+        assert m[ax]["settling_time_s"] is not None
+        assert table[f"{ax}_settling_time_s"][1] == m[ax]["settling_time_s"]
+        assert table[f"{ax}_overshoot_pct"][1] == m[ax]["overshoot_pct"]
+    # unsettled in a shorter run: NaN, not 0
+    short = simulate_batch(sc.with_values(duration=0.5), 1, record="full").summary_table()
+    assert np.isnan(short["x_settling_time_s"][0])
+
+
+def test_summary_table_without_recordings_has_nan_step_figures(failing_batch):
+    sc, _, X0, b = failing_batch
+    s = simulate_batch(sc, 3, references=random_targets(sc, 3, np.random.default_rng(1)))
+    with pytest.raises(ValueError, match="record"):
+        s.velocity
+    table = s.summary_table()
+    assert list(table["status"]) == [Status.OK] * 3
+    for ax in ("x", "y", "z", "phi", "theta", "psi"):
+        assert np.isnan(table[f"{ax}_settling_time_s"]).all()
+        assert np.isnan(table[f"{ax}_overshoot_pct"]).all()
+    assert np.isfinite(table["position_rmse"]).all() and (table["position_rmse"] > 0).all()
+    full = b.summary_table()
+    assert list(full["status"]) == b.statuses()
+    np.testing.assert_array_equal(full["steps"], b.steps)
+    assert full["steps"][1] == 0 and np.isnan(full["final_position_error"][1])
+    # vehicle 1 sampled a NaN position: no position figures, though the kernel's running
+    # maximum passed over the NaN
+    assert np.isnan(full["position_rmse"][1]) and np.isnan(full["position_error_max"][1])
+
+
+def test_summary_step_figures_stop_at_the_first_non_finite_sample(failing_batch):
+    # a vehicle whose last sample diverged has the figures of its samples before
+    sc = load_scenario("tilt-stabilize", duration=4.0)
+    b = simulate_batch(sc, 1, record="full")
+    cut = dataclasses.replace(b, n_recorded=b.n_recorded - 1)
+    nan_last = dataclasses.replace(b, x=b.x.copy())
+    nan_last.x[0, -1] = np.nan
+    want, got = cut.summary_table(), nan_last.summary_table()
+    for ax in ("x", "y", "z", "phi", "theta", "psi"):
+        for key in (f"{ax}_settling_time_s", f"{ax}_overshoot_pct"):
+            assert np.isfinite(want[key][0])
+            assert got[key][0] == want[key][0], key
+
+
+@pytest.mark.parametrize("control_rate, sample_period", [(1000.0, 0.005), (500.0, 0.003)])
+def test_summary_rmse_is_numpys_rmse_of_the_recording_at_the_summary_steps(control_rate,
+                                                                           sample_period):
+    # the summary takes every s-th step, s the recording period rounded up to a controller
+    # update; recording every step, the same samples are picked here by their step number
+    sc = load_scenario("tilt-stabilize", [f"control_rate={control_rate}",
+                                          f"output.sample_period={sample_period}"],
+                       duration=0.6)
+    ce, se = sc.control_every, sc.sample_every
+    s = math.ceil(se / ce) * ce
+    assert s == limits_vector(sc)[LIM_SUMMARY_EVERY]
+    R = random_targets(sc, 5, np.random.default_rng(4), position_spread=1.0,
+                       attitude_spread=0.3)
+    b = simulate_batch(sc, references=R, record="full", sample_every=1)
+    assert b.ok.all() and list(b.n_recorded) == [sc.n_steps + 1] * 5
+    k = np.arange(sc.n_steps + 1)
+    sel = (k % s == 0) & (k % ce == 0) & (k < sc.n_steps)    # summary steps
+    pos = _by_name(b.x, L.STATE_NAMES, STATE_GROUPS["position"])[:, sel]
+    ref = _by_name(b.r, L.REFERENCE_NAMES, REFERENCE_GROUPS["position_ref"])[:, sel]
+    e = np.sqrt(np.sum((pos - ref) ** 2, axis=-1))
+    table = b.summary_table()
+    np.testing.assert_allclose(table["position_rmse"], np.sqrt(np.mean(e ** 2, axis=1)),
+                               rtol=1e-12)
+    np.testing.assert_allclose(table["position_error_max"], e.max(axis=1), rtol=1e-12)
+    # attitude: the rotation angle between the attitude and the reference, by scipy
+    q = _by_name(b.x, L.STATE_NAMES, STATE_GROUPS["quaternion"])[:, sel]
+    att = _by_name(b.r, L.REFERENCE_NAMES, REFERENCE_GROUPS["euler_ref"])[:, sel]
+    ang = np.empty(e.shape)
+    for v in range(5):
+        rot = Rotation.from_quat(np.column_stack([q[v, :, 1:], q[v, :, :1]]))
+        rot_ref = Rotation.from_euler("ZYX", att[v, :, ::-1])
+        ang[v] = (rot_ref.inv() * rot).magnitude()
+    np.testing.assert_allclose(table["attitude_rmse"], np.sqrt(np.mean(ang ** 2, axis=1)),
+                               rtol=1e-9)
+
+
+def test_batch_to_pandas_is_the_summary_table_indexed_by_vehicle(failing_batch):
+    pd = pytest.importorskip("pandas")
+    _, _, _, b = failing_batch
+    table = b.summary_table()
+    df = b.to_pandas()
+    assert isinstance(df, pd.DataFrame) and df.index.name == "vehicle"
+    assert list(df.columns) == [c for c in table if c != "vehicle"]
+    assert list(df["status"]) == b.statuses()
+    np.testing.assert_array_equal(df["position_rmse"].to_numpy(), table["position_rmse"])
+
+
+def test_a_hand_made_batch_result_without_the_new_fields_still_summarises():
+    b = BatchResult(final_state=np.zeros((2, L.NX)), status=np.array([0, 3]),
+                    steps=np.array([5, 2]), summary=np.zeros((2, 8)))
+    table = b.summary_table()
+    assert np.isnan(table["final_position_error"]).all()
+    assert np.isnan(table["position_rmse"]).all()     # no summary samples: NaN, not 0
+    assert list(table["status"]) == [Status.OK, Status.FLIP]

@@ -337,7 +337,8 @@ class BatchResult(Recordings):
         status: ``(B,)`` :class:`Status` codes (0 ok; see ``closed_loop.STATUS_*``;
             ``statuses()`` gives the enums).
         steps: ``(B,)`` plant steps each vehicle took.
-        summary: ``(B, NSUM)`` running summary, sampled at every controller update.
+        summary: ``(B, NSUM)`` running summary, sampled every ``limits[LIM_SUMMARY_EVERY]``
+            plant steps at a controller update.
         t: sample times, s, when recorded; ``x``, ``u``, ``r``, ``aux``: ``(B, n, ...)``
             recordings or ``None`` with ``record="summary"``. A vehicle's samples beyond its
             ``n_recorded`` (after its failure) are NaN.
@@ -382,20 +383,31 @@ class BatchResult(Recordings):
         """:class:`Status` of each vehicle."""
         return [_STATUS_CODES[int(s)] for s in self.status]
 
+    def _summary_mean(self, col: int) -> np.ndarray:
+        n = self.summary[:, S_SAMPLES]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(n > 0, self.summary[:, col] / n, np.nan)
+
     @property
     def position_rmse(self) -> np.ndarray:
-        """``(B,)`` RMS position error over the whole run, m."""
-        return np.sqrt(self.summary[:, S_POS_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+        """``(B,)`` RMS position error (Euclidean, world NED) over the summary's samples, m;
+        NaN for a vehicle without samples."""
+        return np.sqrt(self._summary_mean(S_POS_SQ))
 
     @property
     def position_error_max(self) -> np.ndarray:
-        """``(B,)`` largest position error, m."""
-        return self.summary[:, S_POS_MAX]
+        """``(B,)`` largest position error over the summary's samples, m; NaN without
+        samples, and NaN when a sampled position error was NaN (the kernel's running maximum
+        passes over a NaN, its sum of squares does not)."""
+        sm = self.summary
+        bad = (sm[:, S_SAMPLES] <= 0) | np.isnan(sm[:, S_POS_SQ])
+        return np.where(bad, np.nan, sm[:, S_POS_MAX])
 
     @property
     def attitude_rmse(self) -> np.ndarray:
-        """``(B,)`` RMS attitude error angle, rad."""
-        return np.sqrt(self.summary[:, S_ATT_SQ] / np.maximum(self.summary[:, S_SAMPLES], 1))
+        """``(B,)`` RMS attitude error angle (the angle of ``R_ref^T R``) over the summary's
+        samples, rad; NaN without samples."""
+        return np.sqrt(self._summary_mean(S_ATT_SQ))
 
     @property
     def final_position_error(self) -> np.ndarray:
@@ -405,3 +417,75 @@ class BatchResult(Recordings):
             return np.full(len(self.final_state), np.nan)
         d = self.final_state[:, _POS] - self.final_reference[:, _R_POS]
         return np.sqrt(np.sum(d * d, axis=1))
+
+    def summary_table(self, settle_band: float = 0.02) -> dict[str, np.ndarray]:
+        """Per-vehicle figures, one ``(B,)`` array per column:
+
+        * ``vehicle``: index in the batch; ``status``: :class:`Status` (object array);
+          ``steps``: plant steps taken;
+        * ``position_rmse`` (m), ``position_error_max`` (m), ``attitude_rmse`` (rad): from
+          the running summary (sampled every ``limits[LIM_SUMMARY_EVERY]`` steps, at a
+          controller update, up to the vehicle's last step);
+        * ``final_position_error`` (m): ``final_position_error``;
+        * for each axis ``a`` of ``analysis.metrics.AXES`` (x, y, z in m, world NED; phi,
+          theta, psi in rad): ``a_settling_time_s`` and ``a_overshoot_pct``, the worst of
+          the axis's steps by ``analysis.metrics.step_metrics`` over the vehicle's recorded
+          samples up to the first non-finite one (``settle_band``: fraction of the step;
+          0.02 is the scenarios' default ``metrics.settle_band``).
+
+        NaN where a figure does not exist: no recording (``record="summary"``), an axis
+        without a step, a settling time of an axis that never settles, a figure without
+        samples.
+        """
+        from ..analysis.metrics import AXES, step_metrics
+
+        B = len(self.status)
+        cols: dict[str, np.ndarray] = {
+            "vehicle": np.arange(B),
+            "status": np.array(self.statuses(), dtype=object),
+            "steps": np.asarray(self.steps).copy(),
+            "position_rmse": self.position_rmse,
+            "position_error_max": self.position_error_max,
+            "attitude_rmse": self.attitude_rmse,
+            "final_position_error": self.final_position_error,
+        }
+        settle = np.full((B, len(AXES)), np.nan)
+        over = np.full((B, len(AXES)), np.nan)
+        if self.x is not None and self.n_recorded is not None:
+            times = self.times if self.times is not None else np.broadcast_to(
+                self.t, (B, len(self.t)))
+            values = np.concatenate([self.position, self.euler], axis=-1)
+            refs = np.concatenate([self.position_ref, self.euler_ref], axis=-1)
+            for b in range(B):
+                k = int(self.n_recorded[b])
+                # up to the first non-finite sample (the state a divergence ends on)
+                finite = (np.isfinite(values[b, :k]).all(axis=-1)
+                          & np.isfinite(refs[b, :k]).all(axis=-1))
+                if not finite.all():
+                    k = int(np.argmin(finite))
+                if k < 2:
+                    continue
+                for j, ax in enumerate(AXES):
+                    steps = step_metrics(times[b, :k], values[b, :k, j], refs[b, :k, j],
+                                         settle_band, wrap=ax == "psi")
+                    if not steps:
+                        continue
+                    if all(s["settled"] for s in steps):
+                        settle[b, j] = max(s["settling_time_s"] for s in steps)
+                    over[b, j] = max(s["overshoot_pct"] for s in steps)
+        for j, ax in enumerate(AXES):
+            cols[f"{ax}_settling_time_s"] = settle[:, j]
+            cols[f"{ax}_overshoot_pct"] = over[:, j]
+        return cols
+
+    def to_pandas(self, settle_band: float = 0.02) -> Any:
+        """``summary_table(settle_band)`` as a ``pandas.DataFrame`` indexed by ``vehicle``.
+        Needs the optional ``pandas`` extra."""
+        try:
+            import pandas as pd
+        except ImportError as e:
+            raise ImportError("to_pandas needs pandas: pip install 'rotorlab[pandas]'") from e
+        cols = self.summary_table(settle_band)
+        index = pd.Index(cols.pop("vehicle"), name="vehicle")
+        return pd.DataFrame(cols, index=index)
+

@@ -24,7 +24,7 @@ from ..references.base import REFERENCES
 from ..scenarios.objects import Scenario
 from .closed_loop import run_batch
 from .external import fly_external
-from .results import BatchResult
+from .results import BatchResult, reference_at
 from .simulate import limits_vector, make_scenario
 
 
@@ -82,13 +82,29 @@ class PreparedBatch:
             run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
                       self.n_steps, self.control_every, self.sample_every, self.limits,
                       rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec, D=D)
-        out = BatchResult(final_state=X, status=status, steps=steps, summary=summary)
+        spec = list(CONTROLLERS)[self.ctrl_kind]
+        out = BatchResult(final_state=X, status=status, steps=steps, summary=summary,
+                          references=self.R.copy(),
+                          final_reference=reference_at(self.ref_kind, self.R, steps * self.dt),
+                          aux_names=spec.aux_names)
         if self.sample_every:
             m = int(n_rec.max()) if n else 0
             out.t = np.arange(m) * self.sample_every * self.dt
-            out.x, out.u = rec_x[:, :m], rec_u[:, :m]
-            out.r, out.aux = rec_r[:, :m], rec_aux[:, :m]
+            # a vehicle's samples after its last (a failed one's) are NaN, not the buffers'
+            # zeros, so that no figure mistakes them for a vehicle at rest at the origin
+            unrecorded = np.arange(m)[None, :] >= n_rec[:, None]
+            recs = []
+            for rec in (rec_x, rec_u, rec_r, rec_aux):
+                rec = rec[:, :m]
+                rec[unrecorded] = np.nan
+                recs.append(rec)
+            out.x, out.u, out.r, out.aux = recs
             out.n_recorded = n_rec
+            # a failed vehicle's last sample is its failing state, at its failing step
+            times = np.where(unrecorded, np.nan, out.t[None, :])
+            failed = (status != 0) & (n_rec > 0)
+            times[failed, n_rec[failed] - 1] = steps[failed] * self.dt
+            out.times = times
         return out
 
 

@@ -240,8 +240,9 @@ CM_OWN0 = CONTROLLER.size
 
 NCS = 16
 """Controller state per vehicle (integrators, filters), zero at the start of a run."""
-NCIN = NU
-"""Inputs a controller outside the kernel writes per vehicle (commands or a body wrench)."""
+NCIN = NU + 1
+"""Inputs a controller outside the kernel writes per vehicle: ``NU`` values (commands, or a
+body wrench in the first six), then what they are (``control.external.IN_MODE``)."""
 
 # --- controller diagnostics written beside each command ---------------------------------
 NAUX = 8

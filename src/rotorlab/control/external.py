@@ -34,7 +34,7 @@ SLOTS = L.Layout("external", start=L.CM_OWN0, capacity=L.NC)
 C_TILTING = SLOTS.add("tilting", doc="1: allocate through A^+, 0: through the mixer")
 C_APINV = SLOTS.add("allocation_pinv", 48, doc="A^+, 8x6 row-major")
 C_MINV = SLOTS.add("mixer_inverse", 16, doc="4x4 row-major")
-IN_MODE = L.NU
+IN_MODE = L.NCIN - 1
 """Row of ``G_CIN`` after the values: 0 actuator commands, 1 a body wrench."""
 AUX_NAMES = ("Fx_cmd", "Fy_cmd", "Fz_cmd", "Mx_cmd", "My_cmd", "Mz_cmd", "alloc_flags",
              "unused")

@@ -31,11 +31,12 @@ import numpy as np
 from .. import layout as L
 from ..control.base import CONTROLLERS
 from ..errors import ConfigError
-from ..group import GROUP, G_CIN, G_ROWS, W
+from ..control.external import IN_MODE
+from ..group import GROUP, G_ROWS, W
 from .closed_loop import advance_groups, fill_group, observe_groups
 from .dispatch import kernel_key
 
-MODE_ROW = L.NU
+MODE_ROW = IN_MODE
 """Row of a vehicle's controller input (``group.G_CIN``) that says what the rest holds."""
 
 
@@ -140,12 +141,16 @@ class GroupArrays:
         r = GROUP[name]
         return self.get(r.start, r.size)
 
-    def put(self, start: int, values: np.ndarray) -> None:
-        """Write ``values`` ``(n, size)`` into rows ``start ..`` of every vehicle."""
-        size = values.shape[1]
-        pad = np.zeros((self._rows.shape[0] * W, size))
+    def put(self, name: str, values: np.ndarray) -> None:
+        """Write ``values`` ``(n, size)`` into the group region ``name`` of every vehicle
+        (its whole size: a shape that does not fit it is an error, never a write into the
+        next region)."""
+        r = GROUP[name]
+        if values.shape != (self.n, r.size):
+            raise ValueError(f"region {name} takes ({self.n}, {r.size}), got {values.shape}")
+        pad = np.zeros((self._rows.shape[0] * W, r.size))
         pad[:self.n] = values
-        self._rows[:, start:start + size, :] = pad.reshape(-1, W, size).transpose(0, 2, 1)
+        self._rows[:, r.start:r.stop, :] = pad.reshape(-1, W, r.size).transpose(0, 2, 1)
 
 
 def observation(ga: GroupArrays, t: float, single: bool) -> Observation:
@@ -173,10 +178,10 @@ def observation(ga: GroupArrays, t: float, single: bool) -> Observation:
 
 
 def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
-    """``(n, NCIN + 1)``: a command as the controller-input rows (values, then the mode:
+    """``(n, NCIN)``: a command as the controller-input rows (values, then the mode:
     0 actuators, 1 wrench); a ``ValueError`` naming the expected shapes otherwise."""
     lead = () if single else (n,)
-    out = np.zeros((n, L.NCIN + 1))
+    out = np.zeros((n, L.NCIN))
 
     def arr(a: Any, width: int, what: str) -> np.ndarray:
         b = np.asarray(a, dtype=np.float64)
@@ -228,7 +233,7 @@ def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
         t = k * dt
         observe_groups(ga.Gs, ga.nls, key, ref_kind, t)
         cmd = controller(t, observation(ga, t, single))
-        ga.put(G_CIN, command_rows(cmd, ga.n, single))
+        ga.put("controller_input", command_rows(cmd, ga.n, single))
         k1 = min(k + ctrl_every, n_steps)
         advance_groups(ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1, k1 == n_steps,
                        ctrl_every, rec_every, limits, X, *rec, summary, status, steps, n_rec)

@@ -4,55 +4,16 @@ the command semantics it promises (clipping, non-finite commands, shapes, reset)
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
 
 import rotorlab as rl
 from rotorlab import layout as L
+from rotorlab.control.numpy_lqr import NumpyLQR
 from rotorlab.sim.external import command_rows
 
 PAPER2 = rl.load_preset("paper2-izz0571")
-
-
-class NumpyLQR:
-    """Paper 2's LQR law (eq. 16-24, NED) in plain numpy, asking for a body wrench that the
-    vehicle's own allocation turns into rotor speeds and tilts. Works on one vehicle or on
-    arrays with a leading vehicle axis."""
-
-    def __init__(self, vehicle: rl.VehicleParams, config: rl.LQRConfig = rl.LQRConfig()):
-        self.Kp, self.Kt = config.gains(vehicle.mass, vehicle.ixx, vehicle.iyy, vehicle.izz)
-        self.mg = vehicle.mass * vehicle.g
-        self.calls = 0
-
-    def reset(self) -> None:
-        self.calls = 0
-
-    def __call__(self, t: float, obs: rl.Observation) -> rl.Wrench:
-        self.calls += 1
-        ref = obs.reference
-        ep = np.stack([obs.position - ref.position, obs.velocity - ref.velocity], axis=-1)
-        ep = ep.reshape(ep.shape[:-2] + (6,))              # [ex, dex, ey, dey, ez, dez]
-        e_att = obs.euler - ref.euler
-        yaw = e_att[..., 2]
-        e_att[..., 2] = np.where((yaw >= -math.pi) & (yaw < math.pi), yaw,
-                                 (yaw + math.pi) % (2 * math.pi) - math.pi)
-        et = np.stack([e_att, obs.euler_rate - ref.euler_rate], axis=-1)
-        et = et.reshape(et.shape[:-2] + (6,))
-        uf = -ep @ self.Kp.T
-        uf[..., 2] -= self.mg
-        um = -et @ self.Kt.T
-        w, x, y, z = np.moveaxis(obs.quaternion, -1, 0)
-        s = 1.0 / (w * w + x * x + y * y + z * z)
-        R = np.stack([np.stack([w * w + x * x - y * y - z * z, 2 * (x * y - w * z),
-                                2 * (x * z + w * y)], -1),
-                      np.stack([2 * (x * y + w * z), w * w - x * x + y * y - z * z,
-                                2 * (y * z - w * x)], -1),
-                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x),
-                                w * w - x * x - y * y + z * z], -1)], -2)
-        f_body = np.einsum("...ji,...j->...i", R, uf) * s[..., None]
-        return rl.Wrench(force=f_body, moment=um)
 
 
 def _common(**kw):

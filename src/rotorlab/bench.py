@@ -162,12 +162,36 @@ def _peak_memory(name: str, duration: float) -> dict[str, Any]:
             "memory_private_mb": float(anon), "memory_mapped_files_mb": float(files)}
 
 
+def _own_controller(quick: bool) -> dict[str, Any]:
+    """Your own controller in the loop: paper 2's LQR in numpy (``control.numpy_lqr``) as a
+    Python callable at 100 Hz over 1,000 tilt-rotors (128 with ``quick``) with 1 kHz physics,
+    beside the compiled LQR on the same batch at the same rates, measured in the same run."""
+    from .control.numpy_lqr import NumpyLQR
+    from .scenarios.scenario import load_scenario
+    from .sim.batch import prepare_batch, random_targets
+
+    b, n = (128, 200) if quick else (1000, 1000)
+    sc = load_scenario(VEHICLES["tilt"]).with_values(duration=n * 1e-3, control_rate=100.0)
+    R = random_targets(sc, b, np.random.default_rng(0))
+    own = prepare_batch(sc, b, references=R, controller=NumpyLQR(sc.vehicle))
+    compiled = prepare_batch(sc, b, references=R)
+    for job in (own, compiled):
+        job.run()  # compile / warm
+    rate_own = b * n / _best(own.run, 3)
+    rate_compiled = b * n / _best(compiled.run, 3)
+    return {"vehicles": b, "steps": n, "control_rate_hz": 100.0, "physics_rate_hz": 1000.0,
+            "own_vehicle_steps_per_s": rate_own,
+            "compiled_vehicle_steps_per_s": rate_compiled,
+            "ratio_own_to_compiled": rate_own / rate_compiled}
+
+
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
-    vehicle's under ``"conventional"``."""
+    vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``."""
     base = load_baseline()
     res = _workload("tilt", quick, base)
     res["conventional"] = _workload("conventional", quick, base)
+    res["own_controller"] = _own_controller(quick)
     res["quick"] = quick
     return res
 
@@ -187,6 +211,13 @@ def _print(res: dict[str, Any]) -> None:
               f"({r['memory_before_batch_mb']:.0f} MB before the batch; after it "
               f"{r['memory_private_mb']:.0f} MB private, "
               f"{r['memory_mapped_files_mb']:.0f} MB of mapped files)")
+    o = res["own_controller"]
+    print(f"own controller in the loop (numpy LQR, a Python callable at "
+          f"{o['control_rate_hz']:.0f} Hz, physics {o['physics_rate_hz']:.0f} Hz, "
+          f"{o['vehicles']} tilt-rotors)")
+    print(f"  {o['own_vehicle_steps_per_s']:.4g} vehicle-steps/s; the compiled LQR on the same "
+          f"batch {o['compiled_vehicle_steps_per_s']:.4g} (ratio "
+          f"{o['ratio_own_to_compiled']:.2f})")
 
 
 def run_bench(quick: bool = False, as_json: bool = False) -> int:

@@ -39,7 +39,8 @@ from ..layout import (LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM
                       S_SAMPLES, S_TILT_MAX)
 from ..models.dynamics import attitude_state
 from ..references import REFERENCES
-from .dispatch import control_step, disturbance_step, kernel_key, reference_step
+from .dispatch import (call_keyed, control_step, disturbance_step, kernel_key,
+                       reference_step)
 from .integrate import group_flags, rk4_group
 
 CONTROLLER_KINDS = {name: CONTROLLERS.code(name) for name in CONTROLLERS.names()}
@@ -408,13 +409,13 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
     key = kernel_key()
     n_workers = min(numba.get_num_threads(), (X.shape[0] + W - 1) // W)
     if parallel and n_workers > 1:
-        _run_batch_parallel(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
-                            ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
-                            summary, status, steps, n_rec, n_workers)
+        call_keyed(_run_batch_parallel, key, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt,
+                   n_steps, ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
+                   summary, status, steps, n_rec, n_workers)
     else:
-        _run_batch_serial(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps, ctrl_every,
-                          rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
-                          steps, n_rec)
+        call_keyed(_run_batch_serial, key, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt,
+                   n_steps, ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
+                   summary, status, steps, n_rec)
 
 
 def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
@@ -465,9 +466,26 @@ def advance_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: int,
                    n_rec: np.ndarray) -> None:
     """Steps ``k0 .. k1`` of every group array ``Gs[g]`` (``nls[g]`` vehicles, batch
     indices from ``g * LANES``), the groups shared out among numba's threads; each group
-    as ``run_group`` (``last``: ``k1`` ends the run)."""
+    as ``run_group`` (``last``: ``k1`` ends the run). ``advance_groups_serial`` is the same
+    on the calling thread: for a short segment, waking the workers can cost more than the
+    segment (on this 2-core machine under load, 5 ms a call against 0.1 ms of work)."""
     numba.literally(key)
     for g in numba.prange(Gs.shape[0]):
+        run_group(Gs[g], nls[g], g * W, key, ctrl_kind, ref_kind, dt, k0, k1, last,
+                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary,
+                  status, steps, n_rec)
+
+
+@jit
+def advance_groups_serial(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: int,
+                          ref_kind: int, dt: float, k0: int, k1: int, last: bool,
+                          ctrl_every: int, rec_every: int, limits: np.ndarray, X: np.ndarray,
+                          rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
+                          rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
+                          steps: np.ndarray, n_rec: np.ndarray) -> None:
+    """``advance_groups`` on the calling thread."""
+    numba.literally(key)
+    for g in range(Gs.shape[0]):
         run_group(Gs[g], nls[g], g * W, key, ctrl_kind, ref_kind, dt, k0, k1, last,
                   ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary,
                   status, steps, n_rec)

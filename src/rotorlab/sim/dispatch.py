@@ -47,6 +47,25 @@ def kernel_key() -> str:
     return key
 
 
+_ENTRIES: dict[tuple[int, str], Any] = {}
+
+
+def call_keyed(kernel: Any, key: str, *args: Any) -> Any:
+    """``kernel(*args)`` for a kernel specialised on the literal kernel key ``key`` (one of
+    ``args``). Through its dispatcher every call would re-run numba's typing to find the
+    literal specialisation again (4-60 ms a call, measured); after the first call this goes
+    straight to the compiled entry point of the one specialisation whose key matches."""
+    entry = _ENTRIES.get((id(kernel), key))
+    if entry is not None:
+        return entry(*args)
+    out = kernel(*args)
+    sigs = [s for s in kernel.overloads if any(
+        isinstance(t, types.StringLiteral) and t.literal_value == key for t in s)]
+    if len(sigs) == 1:
+        _ENTRIES[(id(kernel), key)] = kernel.overloads[sigs[0]].entry_point
+    return out
+
+
 def _snapshot(key: Any) -> tuple[Any, Any, Any] | None:
     if not isinstance(key, types.StringLiteral):
         return None

@@ -26,6 +26,7 @@ import importlib
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import numba
 import numpy as np
 
 from .. import layout as L
@@ -33,9 +34,11 @@ from ..control.base import CONTROLLERS
 from ..errors import ConfigError
 from ..control.external import IN_MODE
 from ..group import GROUP, G_ROWS, W
-from .closed_loop import advance_groups, fill_group, observe_groups
-from .dispatch import kernel_key
+from .closed_loop import advance_groups, advance_groups_serial, fill_group, observe_groups
+from .dispatch import call_keyed, kernel_key
 
+PARALLEL_WORK = 200_000
+"""Vehicle-steps per control period from which a batch is advanced on all threads."""
 MODE_ROW = IN_MODE
 """Row of a vehicle's controller input (``group.G_CIN``) that says what the rest holds."""
 
@@ -226,17 +229,22 @@ def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
     ga = GroupArrays(X, P, C, Rp, D)
     key = kernel_key()
     code = CONTROLLERS.code("external")
+    # the workers pay off only with enough work per control period (see advance_groups)
+    parallel = (len(ga.Gs) > 1 and numba.get_num_threads() > 1
+                and ga.n * ctrl_every >= PARALLEL_WORK)
+    advance = advance_groups if parallel else advance_groups_serial
     n_rec[:] = 0
     summary[:] = 0.0
     k = 0
     while k < n_steps:
         t = k * dt
-        observe_groups(ga.Gs, ga.nls, key, ref_kind, t)
+        call_keyed(observe_groups, key, ga.Gs, ga.nls, key, ref_kind, t)
         cmd = controller(t, observation(ga, t, single))
         ga.put("controller_input", command_rows(cmd, ga.n, single))
         k1 = min(k + ctrl_every, n_steps)
-        advance_groups(ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1, k1 == n_steps,
-                       ctrl_every, rec_every, limits, X, *rec, summary, status, steps, n_rec)
+        call_keyed(advance, key, ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1,
+                   k1 == n_steps, ctrl_every, rec_every, limits, X, *rec, summary, status,
+                   steps, n_rec)
         k = k1
         if progress is not None:
             progress(k)

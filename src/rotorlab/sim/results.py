@@ -24,7 +24,7 @@ from ..group import load_rows, store_rows
 from ..control.base import CONTROLLERS
 from ..layout import NRP, S_ATT_SQ, S_POS_MAX, S_POS_SQ, S_SAMPLES
 from ..scenarios.objects import Scenario
-from .dispatch import kernel_key, reference_step
+from .dispatch import call_keyed, kernel_key, reference_step
 
 
 class Status(enum.Enum):
@@ -119,7 +119,8 @@ def reference_at(kind: int, Rp: np.ndarray, t: np.ndarray) -> np.ndarray:
     parameters ``Rp[b]`` (``(B, NRP)``)."""
     Rp = np.ascontiguousarray(np.atleast_2d(Rp), dtype=np.float64)
     t = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=np.float64), len(Rp)))
-    return _reference_rows(kernel_key(), int(kind), Rp, t)
+    key = kernel_key()
+    return call_keyed(_reference_rows, key, key, int(kind), Rp, t)
 
 
 def _euler_of(q: np.ndarray) -> np.ndarray:

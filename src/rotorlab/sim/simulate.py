@@ -24,7 +24,7 @@ from ..layout import LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM,
 from ..references.base import REFERENCES
 from ..scenarios.objects import Scenario
 from .closed_loop import check_batch_arrays, new_group, run_group
-from .dispatch import kernel_key
+from .dispatch import call_keyed, kernel_key
 from .external import fly_external, load_entry_point
 from .results import _STATUS_CODES, SimResult, Status
 
@@ -139,9 +139,9 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
         k = 0
         while True:
             end = min(k + chunk, n_steps)
-            k = run_group(G, 1, 0, key, kind, ref_kind, sc.dt, k, end, end == n_steps,
-                          sc.control_every, sc.sample_every, limits, X, *rec, summary,
-                          status, steps, n_rec)
+            k = call_keyed(run_group, key, G, 1, 0, key, kind, ref_kind, sc.dt, k, end,
+                           end == n_steps, sc.control_every, sc.sample_every, limits, X,
+                           *rec, summary, status, steps, n_rec)
             if show is not None:
                 show(k)
             if status[0] != 0 or k >= n_steps:

@@ -13,14 +13,19 @@ import sys
 import time
 from typing import Any, Sequence
 
-from .errors import ConfigError
+from .errors import LINE_PREFIX, MAX_MESSAGE, ConfigError, shorten
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
 
 
+def _say(message: str) -> None:
+    """One line on stderr: ``rotorlab: MESSAGE``, escaped and shortened."""
+    sys.stderr.write(f"{LINE_PREFIX}{shorten(message, MAX_MESSAGE)}\n")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
-        sys.stderr.write(f"rotorlab: {message}\n")
+        _say(message)
         raise SystemExit(EXIT_BAD_INPUT)
 
 
@@ -184,7 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ConfigError as e:
-        sys.stderr.write(f"rotorlab: {e}\n")
+        sys.stderr.write(f"{LINE_PREFIX}{e}\n")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early
         sys.stderr.close()

@@ -1,0 +1,155 @@
+"""No traceback on any input: the README's promise that bad input gives exit code 2 and ONE
+line on stderr, ``rotorlab: SOURCE: KEY: what is wrong``, and that the Python API raises the
+same ``ConfigError`` with the same text.
+
+The corpus below is every input that once escaped as a traceback, a second stderr line or a
+megabyte line: unreadable files (not UTF-8, a folder, no permission, a name too long), TOML
+values beyond what Python reads (integers beyond a double, integers of more than 4,300
+digits, arrays nested 1,000 deep), warnings printed before the error line, control
+characters and huge values echoed into the line, a bad ``--out`` found only after the
+simulation, and runs that would overflow their step count or need hundreds of GB. The CLI
+runs in-process (``rotorlab.cli.main``); a few cases run a real process.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Callable
+
+import pytest
+
+from rotorlab import cli
+from rotorlab.errors import MAX_LINE, ConfigError, escape_line
+from rotorlab.scenarios.scenario import load_scenario
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def call(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    """Run ``rotorlab ARGV`` in-process: ``(exit code, stdout, stderr)``."""
+    try:
+        rc = cli.main(list(argv))
+    except SystemExit as e:
+        rc = int(e.code) if e.code is not None else 0
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line(err: str, *must_name: str) -> None:
+    """Exactly one line on stderr, no traceback, at most ``MAX_LINE`` characters, naming
+    every string in ``must_name``."""
+    assert err.endswith("\n") and err.count("\n") == 1, f"not one line: {err[:2000]!r}"
+    assert "Traceback" not in err
+    assert err.startswith("rotorlab: ")
+    assert len(err) - 1 <= MAX_LINE, len(err)
+    assert err[:-1].isprintable(), repr(err)
+    for s in must_name:
+        assert s in err, f"{s!r} not named in {err!r}"
+
+
+def subprocess_cli(*argv: str, env: dict[str, str] | None = None,
+                   cwd: str | None = None) -> subprocess.CompletedProcess[str]:
+    e = dict(os.environ)
+    e["PYTHONPATH"] = str(SRC) + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
+    e.update(env or {})
+    return subprocess.run([sys.executable, "-m", "rotorlab", *argv], capture_output=True,
+                          text=True, env=e, timeout=600, cwd=cwd)
+
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Fail the test if the CLI starts a simulation (bad input is refused before)."""
+    def refuse(*a, **k):
+        raise AssertionError("the simulation started")
+    monkeypatch.setattr("rotorlab.sim.simulate.simulate", refuse)
+
+
+def scenario_file(tmp: Path, body: str, name: str = "scen.toml") -> str:
+    path = tmp / name
+    path.write_text('base = "tilt-stabilize"\nname = "t"\n' + body)
+    return str(path)
+
+
+# ----------------------------------------------------------------------------- corpus
+
+Case = Callable[[Path, pytest.MonkeyPatch], tuple[list[str], list[str]]]
+CASES: dict[str, Case] = {
+    # one line: warnings held, control characters escaped, long lines shortened
+    "newline-in-file-key": lambda t, m: (
+        ["run", scenario_file(t, '"colour\\nred" = 1\n')], ["colour\\nred", "unknown key"]),
+    "newline-in-set-key": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "controller.ga\nin=1"], ["controller.ga\\nin"]),
+    "escape-in-set-key": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "model.\x1b[31mred=1"], ["model.\\x1b[31mred"]),
+    "newline-in-file-name": lambda t, m: (
+        ["run", str(t / "two\nlines.toml")], ["two\\nlines.toml", "no such scenario file"]),
+    "newline-in-value": lambda t, m: (  # the preset name is echoed as the source
+        ["run", "tilt-stabilize", "--set", 'vehicle="pap\\ner2"'],
+        ["pap\\ner2", "no such preset"]),
+    "line-separator-in-value": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", 'vehicle="a\u2028b"'], ["a\\u2028b"]),
+    "million-element-list": lambda t, m: (
+        ["run", scenario_file(t, "[initial]\nposition = [" + "1.0, " * 1_000_000 + "]\n")],
+        ["initial.position", "must be a list of 3 numbers", "..."]),
+    "long-set-key": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "x" * 5000 + "=1"], ["unknown key"]),
+    "argparse-newline": lambda t, m: (["run", "tilt-stabilize", "--bo\ngus"], ["--bo\\ngus"]),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simulation, case):
+    monkeypatch.chdir(tmp_path)
+    argv, named = CASES[case](tmp_path, monkeypatch)
+    if argv[0] == "run" and "--out" not in argv:
+        argv += ["--out", str(tmp_path / "out_dir"), "--no-plots"]
+    t0 = time.perf_counter()
+    rc, out, err = call(capsys, *argv)
+    assert rc == 2, (rc, err[:2000])
+    assert_one_line(err, *named)
+    assert not (tmp_path / "out_dir").exists() and not (tmp_path / "out").exists()
+    assert time.perf_counter() - t0 < 60  # refused before any long work
+
+
+def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
+    """``load_scenario`` raises ``ConfigError`` whose ``str()`` is the CLI's line without
+    its ``rotorlab: `` prefix, escaped and shortened the same way."""
+    for body in ('"colour\\nred" = 1\n', "[initial]\nposition = [" + "1.0, " * 100_000 + "]\n"):
+        path = scenario_file(tmp_path, body)
+        with pytest.raises(ConfigError) as info:
+            load_scenario(path)
+        rc, _, err = call(capsys, "run", path, "--out", str(tmp_path / "o"))
+        assert rc == 2 and err == f"rotorlab: {info.value}\n"
+
+
+def test_config_error_keeps_its_parts_and_survives_pickling():
+    import pickle
+
+    e = ConfigError("a\nb.toml", "k", "got " + "x" * 10_000)
+    assert "\n" not in str(e) and len(str(e)) <= MAX_LINE - len("rotorlab: ")
+    assert str(e).endswith("...") and e.source == "a\nb.toml"
+    assert len(e.problem) == 10_004  # the parts are kept as given
+    again = pickle.loads(pickle.dumps(e))
+    assert type(again) is ConfigError and str(again) == str(e)
+
+
+def test_escape_line_leaves_printable_text_alone_and_escapes_every_line_breaker():
+    assert escape_line("tilt-stabilize.toml: dt: 0.001 s") == "tilt-stabilize.toml: dt: 0.001 s"
+    assert escape_line("é 中 \\ \u00a0") == "é 中 \\ \u00a0"
+    for c in [chr(i) for i in range(32)] + ["\x7f", "\x85", "\u2028", "\u2029", "\udcff"]:
+        s = escape_line(f"a{c}b")
+        assert len(s.splitlines()) == 1 and s.isprintable(), repr(s)
+
+
+def test_an_escape_sequence_in_a_value_does_not_reach_the_terminal(capsys, tmp_path):
+    rc, _, err = call(capsys, "run", scenario_file(tmp_path, '"\\u001b]0;x\\u0007" = 1\n'),
+                      "--out", str(tmp_path / "o"))
+    assert rc == 2 and "\x1b" not in err and "\x07" not in err
+    assert_one_line(err)

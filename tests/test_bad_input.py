@@ -14,6 +14,7 @@ runs in-process (``rotorlab.cli.main``); a few cases run a real process.
 from __future__ import annotations
 
 import os
+import pathlib
 import subprocess
 import sys
 import time
@@ -27,6 +28,7 @@ from rotorlab.errors import MAX_LINE, ConfigError, escape_line
 from rotorlab.scenarios.scenario import load_scenario
 
 SRC = Path(__file__).resolve().parents[1] / "src"
+LONG_NAME = "a" * 300                # ENAMETOOLONG (36)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -77,10 +79,58 @@ def scenario_file(tmp: Path, body: str, name: str = "scen.toml") -> str:
     return str(path)
 
 
+def non_utf8(tmp: Path, name: str = "latin1.toml") -> str:
+    path = tmp / name
+    path.write_bytes(b'name = "caf\xe9"\n')  # Latin-1, not UTF-8
+    return str(path)
+
+
+def folder(tmp: Path, name: str = "folder.toml") -> str:
+    (tmp / name).mkdir()
+    return str(tmp / name)
+
+
+def unreadable(tmp: Path, monkeypatch: pytest.MonkeyPatch, name: str = "secret.toml") -> str:
+    """A file without read permission. Root reads it anyway, so there the refusal of the
+    operating system is simulated."""
+    path = tmp / name
+    path.write_text('name = "x"\n')
+    path.chmod(0)
+    if os.access(path, os.R_OK):  # root
+        real = pathlib.Path.read_bytes
+
+        def read_bytes(self: pathlib.Path) -> bytes:
+            if self == path:
+                raise PermissionError(13, "Permission denied", str(self))
+            return real(self)
+        monkeypatch.setattr(pathlib.Path, "read_bytes", read_bytes)
+    return str(path)
+
+
 # ----------------------------------------------------------------------------- corpus
 
 Case = Callable[[Path, pytest.MonkeyPatch], tuple[list[str], list[str]]]
 CASES: dict[str, Case] = {
+    # unreadable input files, in run, params and design
+    "run-not-utf8": lambda t, m: (["run", non_utf8(t)], ["latin1.toml", "not UTF-8", "line 1"]),
+    "params-not-utf8": lambda t, m: (["params", non_utf8(t)], ["latin1.toml", "not UTF-8"]),
+    "design-not-utf8": lambda t, m: (["design", non_utf8(t)], ["latin1.toml", "not UTF-8"]),
+    "run-preset-not-utf8": lambda t, m: (
+        ["run", scenario_file(t, f'vehicle = "{non_utf8(t)}"\n')], ["latin1.toml", "UTF-8"]),
+    "run-folder": lambda t, m: (["run", folder(t)], ["folder.toml", "is a folder"]),
+    "params-folder": lambda t, m: (["params", folder(t)], ["folder.toml", "is a folder"]),
+    "design-folder": lambda t, m: (["design", folder(t)], ["folder.toml", "is a folder"]),
+    "run-folder-no-suffix": lambda t, m: (["run", folder(t, "plain")], ["plain", "folder"]),
+    "run-no-permission": lambda t, m: (["run", unreadable(t, m)],
+                                       ["secret.toml", "Permission denied"]),
+    "params-no-permission": lambda t, m: (["params", unreadable(t, m)],
+                                          ["secret.toml", "Permission denied"]),
+    "design-no-permission": lambda t, m: (["design", unreadable(t, m)],
+                                          ["secret.toml", "Permission denied"]),
+    "run-name-too-long": lambda t, m: (["run", LONG_NAME], ["File name too long"]),
+    "run-path-too-long": lambda t, m: (["run", LONG_NAME + ".toml"], ["File name too long"]),
+    "params-name-too-long": lambda t, m: (["params", LONG_NAME], ["File name too long"]),
+    "design-name-too-long": lambda t, m: (["design", LONG_NAME], ["File name too long"]),
     # one line: warnings held, control characters escaped, long lines shortened
     "newline-in-file-key": lambda t, m: (
         ["run", scenario_file(t, '"colour\\nred" = 1\n')], ["colour\\nred", "unknown key"]),
@@ -127,6 +177,8 @@ def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
             load_scenario(path)
         rc, _, err = call(capsys, "run", path, "--out", str(tmp_path / "o"))
         assert rc == 2 and err == f"rotorlab: {info.value}\n"
+    with pytest.raises(ConfigError):
+        load_scenario(LONG_NAME)
 
 
 def test_config_error_keeps_its_parts_and_survives_pickling():

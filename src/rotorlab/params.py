@@ -290,20 +290,38 @@ def preset_names() -> list[str]:
 def read_toml(name_or_path: str, folder: str, what: str, builtin_what: str, file_key: str,
               builtin_key: str) -> tuple[dict[str, Any], str]:
     """Parsed TOML of a file path (a name ending in ``.toml`` or an existing path) or of a
-    built-in ``rotorlab/<folder>/<name>.toml``, and its source name for error lines."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ConfigError(name_or_path, file_key, f"no such {what} file")
-        src, text = str(path), path.read_text()
-    else:
-        res = resources.files("rotorlab") / folder / f"{name_or_path}.toml"
-        if not res.is_file():
-            known = sorted(p.name[:-5] for p in (resources.files("rotorlab") / folder).iterdir()
-                           if p.name.endswith(".toml"))
-            raise ConfigError(name_or_path, builtin_key,
-                              f"no such {builtin_what} (known: {', '.join(known)})")
-        src, text = f"{folder}/{name_or_path}.toml", res.read_text()
+    built-in ``rotorlab/<folder>/<name>.toml``, and its source name for error lines.
+
+    Whatever the file system or the file's bytes do (no permission, a folder, a name too
+    long, not UTF-8, not TOML), the result is this or a :class:`ConfigError`.
+    """
+    try:
+        path = Path(name_or_path)
+        if path.suffix == ".toml" or path.exists():
+            src = str(path)
+            if path.is_dir():
+                raise ConfigError(src, file_key, f"is a folder, not a {what} file")
+            if not path.is_file():
+                raise ConfigError(src, file_key, f"no such {what} file")
+            data = path.read_bytes()
+        else:
+            folder_res = resources.files("rotorlab") / folder
+            res = folder_res / f"{name_or_path}.toml"
+            if not res.is_file():
+                known = sorted(p.name[:-5] for p in folder_res.iterdir()
+                               if p.name.endswith(".toml"))
+                raise ConfigError(name_or_path, builtin_key,
+                                  f"no such {builtin_what} (known: {', '.join(known)})")
+            src, data = f"{folder}/{name_or_path}.toml", res.read_bytes()
+    except OSError as e:  # no permission, name too long, a loop of links, ...
+        raise ConfigError(name_or_path, file_key,
+                          f"cannot read the {what} file: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise ConfigError(src, "(file)", f"is not UTF-8 text (TOML must be): byte "
+                          f"0x{data[e.start]:02x} on line {line}") from None
     try:
         return tomllib.loads(text), src
     except tomllib.TOMLDecodeError as e:

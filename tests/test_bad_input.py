@@ -28,6 +28,9 @@ from rotorlab.errors import MAX_LINE, ConfigError, escape_line
 from rotorlab.scenarios.scenario import load_scenario
 
 SRC = Path(__file__).resolve().parents[1] / "src"
+BIG_INT = "1" + "0" * 400            # beyond a double (1.8e308): OverflowError in float()
+HUGE_INT = "1" + "0" * 5000          # beyond Python's int parsing limit (4300 digits)
+DEEP = "[" * 1000 + "]" * 1000       # RecursionError in tomllib
 LONG_NAME = "a" * 300                # ENAMETOOLONG (36)
 
 
@@ -131,6 +134,28 @@ CASES: dict[str, Case] = {
     "run-path-too-long": lambda t, m: (["run", LONG_NAME + ".toml"], ["File name too long"]),
     "params-name-too-long": lambda t, m: (["params", LONG_NAME], ["File name too long"]),
     "design-name-too-long": lambda t, m: (["design", LONG_NAME], ["File name too long"]),
+    # extreme TOML values
+    "file-int-beyond-double": lambda t, m: (
+        ["run", scenario_file(t, f"duration = {BIG_INT}\n")], ["duration", "too large"]),
+    "preset-int-beyond-double": lambda t, m: (
+        ["params", _preset(t, "mass = 1.38", f"mass = {BIG_INT}")],
+        ["vehicle.mass", "too large"]),
+    "file-int-too-many-digits": lambda t, m: (
+        ["run", scenario_file(t, f"duration = {HUGE_INT}\n")], ["scen.toml", "digits"]),
+    "set-int-too-many-digits": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", f"duration={HUGE_INT}"], ["--set", "digits"]),
+    "design-set-int-too-many-digits": lambda t, m: (
+        ["design", "tilt-stabilize", "--set", f"dt={HUGE_INT}"], ["--set", "digits"]),
+    "set-nested-1000-deep": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", f"initial.position={DEEP}"],
+        ["--set", "initial.position", "nested deeper"]),
+    "file-nested-1000-deep": lambda t, m: (
+        ["run", scenario_file(t, f"notes = {DEEP}\n")], ["scen.toml", "nested deeper"]),
+    "file-nested-300-deep": lambda t, m: (  # tomllib reads it (it stops near 500)
+        ["run", scenario_file(t, "[initial]\nposition = " + "[" * 300 + "]" * 300 + "\n")],
+        ["initial.position", "nested deeper"]),
+    "set-two-toml-values": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "duration=1\ndt = 5"], ["--set", "one TOML value"]),
     # one line: warnings held, control characters escaped, long lines shortened
     "newline-in-file-key": lambda t, m: (
         ["run", scenario_file(t, '"colour\\nred" = 1\n')], ["colour\\nred", "unknown key"]),
@@ -151,7 +176,18 @@ CASES: dict[str, Case] = {
     "long-set-key": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "x" * 5000 + "=1"], ["unknown key"]),
     "argparse-newline": lambda t, m: (["run", "tilt-stabilize", "--bo\ngus"], ["--bo\\ngus"]),
+    "set-key-empty": lambda t, m: (["run", "tilt-stabilize", "--set", "=1"], ["--set"]),
+    "set-key-empty-part": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "controller..type=1"], ["empty part"]),
 }
+
+
+def _preset(tmp: Path, old: str, new: str) -> str:
+    text = (SRC / "rotorlab" / "presets" / "paper2.toml").read_text()
+    assert old in text
+    path = tmp / "preset.toml"
+    path.write_text(text.replace(old, new))
+    return str(path)
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -171,7 +207,8 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simul
 def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
     """``load_scenario`` raises ``ConfigError`` whose ``str()`` is the CLI's line without
     its ``rotorlab: `` prefix, escaped and shortened the same way."""
-    for body in ('"colour\\nred" = 1\n', "[initial]\nposition = [" + "1.0, " * 100_000 + "]\n"):
+    for body in ('"colour\\nred" = 1\n', "[initial]\nposition = [" + "1.0, " * 100_000 + "]\n",
+                 f"duration = {BIG_INT}\n", f"notes = {DEEP}\n"):
         path = scenario_file(tmp_path, body)
         with pytest.raises(ConfigError) as info:
             load_scenario(path)
@@ -179,6 +216,8 @@ def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
         assert rc == 2 and err == f"rotorlab: {info.value}\n"
     with pytest.raises(ConfigError):
         load_scenario(LONG_NAME)
+    with pytest.raises(ConfigError):
+        load_scenario("tilt-stabilize", [f"duration={HUGE_INT}"])
 
 
 def test_config_error_keeps_its_parts_and_survives_pickling():
@@ -205,3 +244,17 @@ def test_an_escape_sequence_in_a_value_does_not_reach_the_terminal(capsys, tmp_p
                       "--out", str(tmp_path / "o"))
     assert rc == 2 and "\x1b" not in err and "\x07" not in err
     assert_one_line(err)
+
+
+# ----------------------------------------------------------------------------- scenario.toml
+
+
+def test_a_set_value_that_is_not_utf8_is_refused(capsys, tmp_path):
+    """A non-UTF-8 byte on the command line arrives as a lone surrogate, which no TOML
+    file can hold."""
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", "name=caf\udce9", "--out",
+                      str(tmp_path / "o"))
+    assert rc == 2
+    assert_one_line(err, "--set", "name", "not UTF-8")
+
+

@@ -8,6 +8,7 @@ value raises :class:`~rotorlab.errors.ConfigError` naming the file and the key.
 from __future__ import annotations
 
 import math
+import sys
 import tomllib
 from dataclasses import dataclass, fields, replace
 from importlib import resources
@@ -208,7 +209,12 @@ def check_number(src: str, key: str, value: Any, *, positive: bool = False,
     ``ConfigError`` naming ``src`` and ``key``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(src, key, f"must be a number, got {value!r}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the range of a double (~1.8e308)
+        raise ConfigError(src, key, f"is too large: an integer of about "
+                          f"{int(value.bit_length() * math.log10(2)) + 1} digits (the largest "
+                          "number is about 1.8e308)") from None
     if not math.isfinite(v):
         raise ConfigError(src, key, f"must be finite, got {value!r}")
     if positive and v <= 0.0:
@@ -287,13 +293,18 @@ def preset_names() -> list[str]:
     return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
 
 
+MAX_NESTING = 16
+"""Deepest nesting of tables and arrays a TOML input may have (a scenario needs 3)."""
+
+
 def read_toml(name_or_path: str, folder: str, what: str, builtin_what: str, file_key: str,
               builtin_key: str) -> tuple[dict[str, Any], str]:
     """Parsed TOML of a file path (a name ending in ``.toml`` or an existing path) or of a
     built-in ``rotorlab/<folder>/<name>.toml``, and its source name for error lines.
 
     Whatever the file system or the file's bytes do (no permission, a folder, a name too
-    long, not UTF-8, not TOML), the result is this or a :class:`ConfigError`.
+    long, not UTF-8, not TOML, numbers or nesting beyond what Python reads), the result is
+    this or a :class:`ConfigError`.
     """
     try:
         path = Path(name_or_path)
@@ -322,10 +333,45 @@ def read_toml(name_or_path: str, folder: str, what: str, builtin_what: str, file
         line = data.count(b"\n", 0, e.start) + 1
         raise ConfigError(src, "(file)", f"is not UTF-8 text (TOML must be): byte "
                           f"0x{data[e.start]:02x} on line {line}") from None
+    return parse_toml(text, src, "(syntax)"), src
+
+
+def parse_toml(text: str, src: str, key: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, or a :class:`ConfigError` naming ``src`` and ``key``
+    (``key`` for a syntax error; the dotted key for one nested too deeply)."""
     try:
-        return tomllib.loads(text), src
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ConfigError(src, "(syntax)", str(e)) from None
+        raise ConfigError(src, key, str(e)) from None
+    except RecursionError:  # tomllib recurses once per level of [[[...]]] or {a = {...}}
+        raise ConfigError(src, key, f"arrays or tables nested deeper than {MAX_NESTING} "
+                          "levels") from None
+    except ValueError as e:  # int("1" * 5000): Python reads at most 4300 digits
+        problem = str(e).split(";")[0]
+        if "integer string conversion" in problem:
+            problem = (f"an integer has more digits than Python reads "
+                       f"({sys.get_int_max_str_digits()}); the largest number is about "
+                       "1.8e308")
+        raise ConfigError(src, key, problem) from None
+    check_nesting(src, data)
+    return data
+
+
+def check_nesting(src: str, data: Any, prefix: str = "") -> None:
+    """Reject tables and arrays nested deeper than :data:`MAX_NESTING` (the validation and
+    ``copy.deepcopy`` recurse into them), naming the dotted key of the first one."""
+    nested = (dict, list)
+    stack: list[tuple[Any, str, int]] = [(data, prefix, 0)] if isinstance(data, nested) else []
+    while stack:  # holds only tables and arrays (a million numbers are not pushed)
+        node, key, depth = stack.pop()
+        if depth > MAX_NESTING:
+            raise ConfigError(src, key or "(file)", f"arrays or tables nested deeper than "
+                              f"{MAX_NESTING} levels")
+        if isinstance(node, dict):
+            stack.extend((v, f"{key}.{k}" if key else str(k), depth + 1)
+                         for k, v in node.items() if isinstance(v, nested))
+        else:
+            stack.extend((v, key, depth + 1) for v in node if isinstance(v, nested))
 
 
 def preset_dict(name: str) -> tuple[dict[str, Any], str]:

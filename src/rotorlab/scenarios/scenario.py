@@ -24,8 +24,9 @@ from .. import layout as L
 from ..control.lqr import LQRConfig
 from ..control.smc import SMC_MODES, SMCConfig, SMCGains
 from ..errors import ConfigError
-from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, check_number,
-                      pack, preset_dict, read_toml, vehicle_from_dict)
+from ..params import (MODEL_VARIANTS, ModelOptions, VehicleParams, check_keys, check_nesting,
+                      check_number, pack, parse_toml, preset_dict, read_toml,
+                      vehicle_from_dict)
 from ..references import NRP, REFERENCE_KINDS
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
@@ -148,20 +149,39 @@ def load_raw(name_or_path: str, _depth: int = 0) -> tuple[dict[str, Any], str]:
 
 
 def parse_set(item: str) -> tuple[str, Any]:
-    """``KEY=VALUE`` with VALUE read as a TOML value (bare words are strings)."""
+    """``KEY=VALUE`` with VALUE read as one TOML value (bare words are strings).
+
+    A VALUE that is TOML but more than one value (a newline, then another key), an integer
+    longer than Python reads, nesting too deep or bytes that are not UTF-8 (from the command
+    line) is a :class:`ConfigError`.
+    """
     if "=" not in item:
         raise ConfigError("--set", item, "expected KEY=VALUE")
     key, text = item.split("=", 1)
     key = key.strip()
+    if not key:
+        raise ConfigError("--set", item, "expected KEY=VALUE (the key is empty)")
+    for part, what in ((key, "key"), (text, "value")):
+        try:
+            part.encode("utf-8")
+        except UnicodeEncodeError:  # a byte of argv that is not UTF-8 (surrogateescape)
+            raise ConfigError("--set", key, f"the {what} is not UTF-8 text") from None
     try:
-        value = tomllib.loads(f"v = {text}")["v"]
+        parsed = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
-        value = text.strip()
-    return key, value
+        return key, text.strip()
+    except (RecursionError, ValueError):
+        parsed = parse_toml(f"v = {text}", "--set", key)  # raises the one-line error
+    if set(parsed) != {"v"}:
+        raise ConfigError("--set", key, f"the value must be one TOML value, got {text!r}")
+    check_nesting("--set", parsed["v"], key)
+    return key, parsed["v"]
 
 
 def _set_path(raw: dict[str, Any], key: str, value: Any, src: str) -> None:
     parts = key.split(".")
+    if any(not p.strip() for p in parts):
+        raise ConfigError(src, key, "empty part in the dotted key")
     node = raw
     for p in parts[:-1]:
         nxt = node.get(p)

@@ -18,14 +18,17 @@ import pathlib
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 from typing import Callable
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from rotorlab import cli
 from rotorlab.errors import MAX_LINE, ConfigError, escape_line
-from rotorlab.scenarios.scenario import load_scenario
+from rotorlab.scenarios.scenario import load_scenario, to_toml
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 BIG_INT = "1" + "0" * 400            # beyond a double (1.8e308): OverflowError in float()
@@ -247,6 +250,44 @@ def test_an_escape_sequence_in_a_value_does_not_reach_the_terminal(capsys, tmp_p
 
 
 # ----------------------------------------------------------------------------- scenario.toml
+
+
+_CONTROLS = "".join(chr(i) for i in range(32)) + "\x7f"
+
+
+def test_control_characters_in_name_description_notes_are_written_readable(capsys, tmp_path):
+    """``scenario.toml`` escapes every control character (TOML forbids them raw): the file
+    parses back to the same strings, and running it repeats the run."""
+    body = ('name = "n\\u0001\\u001b[1m\\r\\b"\ndescription = "d\\t\\f\\u007f\\u0000"\n'
+            'notes = """line one\nline two \\u0007"""\n')
+    scen = tmp_path / "controls.toml"
+    scen.write_text('base = "tilt-stabilize"\n' + body)
+    raw = tomllib.loads(scen.read_text())
+    out = tmp_path / "o"
+    rc, _, err = call(capsys, "run", str(scen), "--duration", "0.05", "--out", str(out),
+                      "--no-plots")
+    assert rc == 0, err
+    written = tomllib.loads((out / "scenario.toml").read_text(encoding="utf-8"))
+    for k in ("name", "description", "notes"):
+        assert written[k] == raw[k], k
+    rc, _, err = call(capsys, "run", str(out / "scenario.toml"), "--out",
+                      str(tmp_path / "again"), "--no-plots")
+    assert rc == 0, err
+    assert (tmp_path / "again" / "trajectory.csv").read_text() == \
+        (out / "trajectory.csv").read_text()
+
+
+def test_to_toml_writes_every_control_character_as_an_escape():
+    text = to_toml({"name": _CONTROLS, "t": {"notes": 'q"\\'}})
+    assert all(c not in text for c in _CONTROLS if c != "\n")
+    assert tomllib.loads(text) == {"name": _CONTROLS, "t": {"notes": 'q"\\'}}
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet=st.characters(blacklist_categories=("Cs",))))
+def test_to_toml_round_trips_any_string(s):
+    assert tomllib.loads(to_toml({"notes": s, "t": {"name": s}})) == \
+        {"notes": s, "t": {"name": s}}
 
 
 def test_a_set_value_that_is_not_utf8_is_refused(capsys, tmp_path):

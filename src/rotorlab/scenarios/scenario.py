@@ -517,13 +517,34 @@ def resolved_tables(sc: Scenario) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- writing
 
 
+_TOML_ESCAPES = {"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r",
+                 '"': '\\"', "\\": "\\\\"}
+
+
+def _toml_string(v: str) -> str:
+    """A TOML basic string: quote, backslash and every control character (U+0000-U+001F,
+    U+007F) escaped as the TOML spec requires (short forms, else ``\\uXXXX``), so any
+    string a scenario holds reads back as itself."""
+    out = []
+    for c in v:
+        if c in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[c])
+        elif c < " " or c == "\x7f":
+            out.append(f"\\u{ord(c):04X}")
+        elif "\ud800" <= c <= "\udfff":  # not a Unicode scalar value: TOML cannot hold it
+            raise ValueError(f"cannot write the lone surrogate U+{ord(c):04X} as TOML")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float)):
         return repr(float(v)) if isinstance(v, float) else str(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+        return _toml_string(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(e) for e in v) + "]"
     raise TypeError(f"cannot write {v!r} as TOML")

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import time
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Callable
 
@@ -77,6 +78,18 @@ def no_simulation(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("the simulation started")
     monkeypatch.setattr("rotorlab.sim.simulate.simulate", refuse)
+
+
+@pytest.fixture
+def warnings_to_stderr():
+    """Warnings print to stderr as outside pytest (which records them instead), once per
+    place."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = show
+        yield
 
 
 def scenario_file(tmp: Path, body: str, name: str = "scen.toml") -> str:
@@ -160,6 +173,13 @@ CASES: dict[str, Case] = {
     "set-two-toml-values": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "duration=1\ndt = 5"], ["--set", "one TOML value"]),
     # one line: warnings held, control characters escaped, long lines shortened
+    "warning-before-error-lqr": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "controller.q_position=[1e308,1e308,1e308,1e308,"
+         "1e308,1e308]"], ["controller.q_position"]),
+    "warning-before-error-mass": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "vehicle_overrides.mass=1e300"], ["controller.q_"]),
+    "design-warning-before-error": lambda t, m: (
+        ["design", "tilt-stabilize", "--set", "vehicle_overrides.mass=1e300"], ["LQR"]),
     "newline-in-file-key": lambda t, m: (
         ["run", scenario_file(t, '"colour\\nred" = 1\n')], ["colour\\nred", "unknown key"]),
     "newline-in-set-key": lambda t, m: (
@@ -194,7 +214,8 @@ def _preset(tmp: Path, old: str, new: str) -> str:
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simulation, case):
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simulation,
+                                         warnings_to_stderr, case):
     monkeypatch.chdir(tmp_path)
     argv, named = CASES[case](tmp_path, monkeypatch)
     if argv[0] == "run" and "--out" not in argv:
@@ -247,6 +268,26 @@ def test_an_escape_sequence_in_a_value_does_not_reach_the_terminal(capsys, tmp_p
                       "--out", str(tmp_path / "o"))
     assert rc == 2 and "\x1b" not in err and "\x07" not in err
     assert_one_line(err)
+
+
+# ----------------------------------------------------------------------------- warnings
+
+
+def test_a_warning_on_accepted_input_is_one_line_and_the_run_goes_on(capsys, tmp_path,
+                                                                    monkeypatch):
+    """Held warnings are not lost when the input is accepted: each becomes one line."""
+    from rotorlab.scenarios import scenario
+
+    real = scenario.resolve
+
+    def resolve(*a, **k):
+        warnings.warn("something odd\nsecond line", RuntimeWarning)
+        return real(*a, **k)
+    monkeypatch.setattr(scenario, "resolve", resolve)
+    rc, out, err = call(capsys, "run", "tilt-stabilize", "--duration", "0.01", "--out",
+                        str(tmp_path / "o"), "--no-plots")
+    assert rc == 0
+    assert err == "rotorlab: warning: RuntimeWarning: something odd\\nsecond line\n"
 
 
 # ----------------------------------------------------------------------------- scenario.toml

@@ -7,11 +7,13 @@ wrong); 3 the simulation failed (its files are still written).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
 import time
-from typing import Any, Sequence
+import warnings
+from typing import Any, Iterator, Sequence
 
 from .errors import LINE_PREFIX, MAX_MESSAGE, ConfigError, shorten
 
@@ -27,6 +29,17 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
         _say(message)
         raise SystemExit(EXIT_BAD_INPUT)
+
+
+@contextlib.contextmanager
+def _checking_input() -> Iterator[None]:
+    """Around loading and validation: a warning raised there (scipy's RuntimeWarning on
+    absurd LQR weights, say) must not print before the one error line of a rejected input.
+    Warnings are held; on success each is written as one line, on an error dropped."""
+    with warnings.catch_warnings(record=True) as held:
+        yield
+    for w in held:
+        _say(f"warning: {w.category.__name__}: {w.message}")
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -78,7 +91,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .scenarios.scenario import load_scenario
     from .sim.simulate import simulate
 
-    sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
+    with _checking_input():
+        sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
     out = args.out or f"out/{sc.name}"
     t0 = time.perf_counter()
     res = simulate(sc)
@@ -95,8 +109,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_params(args: argparse.Namespace) -> int:
     from .params import UNITS, inertia_warnings, load_preset, preset_dict
 
-    v = load_preset(args.name)
-    data, src = preset_dict(args.name)
+    with _checking_input():
+        v = load_preset(args.name)
+        data, src = preset_dict(args.name)
     print(f"{v.name}: {data.get('description', '')}")
     print(f"  source: {v.source}")
     for table in ("vehicle", "motor"):
@@ -119,7 +134,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from .control.design import design_report
     from .scenarios.scenario import load_scenario
 
-    sc = load_scenario(args.scenario, args.set or [])
+    with _checking_input():
+        sc = load_scenario(args.scenario, args.set or [])
     rep = design_report(sc)
     if args.json:
         print(json.dumps(rep, indent=2))

@@ -290,6 +290,61 @@ def test_a_warning_on_accepted_input_is_one_line_and_the_run_goes_on(capsys, tmp
     assert err == "rotorlab: warning: RuntimeWarning: something odd\\nsecond line\n"
 
 
+# ----------------------------------------------------------------------------- last resort
+
+
+def _break_list(monkeypatch: pytest.MonkeyPatch, exc: BaseException) -> None:
+    def broken() -> list[str]:
+        raise exc
+    monkeypatch.setattr("rotorlab.scenarios.scenario.builtin_names", broken)
+
+
+def test_an_unexpected_exception_is_one_line_internal_error_exit_1(capsys, monkeypatch):
+    monkeypatch.delenv("ROTORLAB_DEBUG", raising=False)
+    _break_list(monkeypatch, RuntimeError("boom\nsecond line " + "x" * 1000))
+    rc, out, err = call(capsys, "list")
+    assert rc == 1
+    assert err.startswith("rotorlab: internal error: RuntimeError: boom\\nsecond line xxx")
+    assert err.endswith("(please report this; set ROTORLAB_DEBUG=1 for the traceback)\n")
+    assert err.count("\n") == 1 and "Traceback" not in err and len(err) < 400
+
+
+def test_rotorlab_debug_shows_the_traceback_of_an_internal_error(capsys, monkeypatch):
+    monkeypatch.setenv("ROTORLAB_DEBUG", "1")
+    _break_list(monkeypatch, RuntimeError("boom"))
+    rc, out, err = call(capsys, "list")
+    assert rc == 1
+    assert "Traceback (most recent call last)" in err and "RuntimeError: boom" in err
+    assert err.splitlines()[-1].startswith("rotorlab: internal error: RuntimeError: boom")
+
+
+@pytest.mark.parametrize("exc, rc, text", [
+    (KeyboardInterrupt(), 130, "rotorlab: interrupted"),
+    (MemoryError(), 1, "rotorlab: out of memory"),
+    (RecursionError("maximum recursion depth exceeded"), 1,
+     "rotorlab: internal error: RecursionError"),
+])
+def test_interrupt_and_memory_errors_are_one_line(capsys, monkeypatch, exc, rc, text):
+    monkeypatch.delenv("ROTORLAB_DEBUG", raising=False)
+    _break_list(monkeypatch, exc)
+    code, out, err = call(capsys, "list")
+    assert code == rc and err.startswith(text) and err.count("\n") == 1
+
+
+def test_internal_error_in_a_real_process_is_one_line_exit_1(tmp_path):
+    code = ("import sys, rotorlab.scenarios.scenario as s, rotorlab.cli as c\n"
+            "def broken(): raise ZeroDivisionError('x')\n"
+            "s.builtin_names = broken\n"
+            "sys.exit(c.main(['list']))\n")
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    env.pop("ROTORLAB_DEBUG", None)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=300)
+    assert p.returncode == 1
+    assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
+    assert "internal error: ZeroDivisionError: x" in p.stderr
+
+
 # ----------------------------------------------------------------------------- scenario.toml
 
 

@@ -1,7 +1,8 @@
 """``rotorlab`` command line: list, run, params, design, bench.
 
-Exit codes: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
-wrong); 3 the simulation failed (its files are still written).
+Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
+``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
+wrong); 3 the simulation failed (its files are still written); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -10,14 +11,18 @@ import argparse
 import contextlib
 import json
 import math
+import os
 import sys
 import time
+import traceback
 import warnings
 from typing import Any, Iterator, Sequence
 
 from .errors import LINE_PREFIX, MAX_MESSAGE, ConfigError, shorten
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130
+DEBUG_ENV = "ROTORLAB_DEBUG"
 
 
 def _say(message: str) -> None:
@@ -199,8 +204,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _debug() -> bool:
+    return os.environ.get(DEBUG_ENV, "").strip() not in ("", "0")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit code."""
+    """Entry point; returns the exit code. Whatever happens, the user sees one line on
+    stderr, never a traceback (unless ``ROTORLAB_DEBUG=1`` asks for it)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
@@ -210,6 +220,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early
         sys.stderr.close()
         return EXIT_OK
+    except KeyboardInterrupt:
+        _say("interrupted")
+        return EXIT_INTERRUPTED
+    except MemoryError:
+        _say("out of memory: shorten the duration or record less often "
+             "(output.sample_period)")
+        return EXIT_INTERNAL
+    except Exception as e:  # the last resort: a bug
+        if _debug():
+            traceback.print_exc()
+        text = shorten(str(e), 120)
+        sys.stderr.write(f"{LINE_PREFIX}internal error: {type(e).__name__}: {text} (please "
+                         f"report this; set {DEBUG_ENV}=1 for the traceback)\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

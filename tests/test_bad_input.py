@@ -202,6 +202,20 @@ CASES: dict[str, Case] = {
     "set-key-empty": lambda t, m: (["run", "tilt-stabilize", "--set", "=1"], ["--set"]),
     "set-key-empty-part": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "controller..type=1"], ["empty part"]),
+    # resource limits before work starts
+    "duration-1e308": lambda t, m: (
+        ["run", "tilt-stabilize", "--duration", "1e308"], ["duration", "inf steps"]),
+    "dt-5e-324-set": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "dt=5e-324"], ["dt", "too small"]),
+    "dt-5e-324-file": lambda t, m: (
+        ["run", scenario_file(t, "dt = 5e-324\n")], ["scen.toml", "dt"]),
+    "dt-tiny-control-rate": lambda t, m: (
+        ["run", "tilt-stabilize", "--dt", "1e-300", "--duration", "1e-290"],
+        ["control_rate", "steps"]),
+    "control-rate-1e-300": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate", "steps"]),
+    "design-control-rate-1e-300": lambda t, m: (
+        ["design", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate"]),
 }
 
 
@@ -242,6 +256,11 @@ def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
         load_scenario(LONG_NAME)
     with pytest.raises(ConfigError):
         load_scenario("tilt-stabilize", [f"duration={HUGE_INT}"])
+    with pytest.raises(ConfigError):
+        load_scenario("tilt-stabilize", duration=1e308)
+    sc = load_scenario("tilt-stabilize")
+    with pytest.raises(ConfigError):
+        sc.with_values(dt=5e-324)
 
 
 def test_config_error_keeps_its_parts_and_survives_pickling():
@@ -343,6 +362,21 @@ def test_internal_error_in_a_real_process_is_one_line_exit_1(tmp_path):
     assert p.returncode == 1
     assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr
     assert "internal error: ZeroDivisionError: x" in p.stderr
+
+
+def test_bad_input_in_a_real_process_is_one_line(tmp_path):
+    """The corpus' worst cases through the real ``python -m rotorlab``."""
+    bad = tmp_path / "bad.toml"
+    bad.write_bytes(b"name = \"\xff\"\n")
+    for argv in (["run", str(bad)], ["params", LONG_NAME],
+                 ["run", "tilt-stabilize", "--set", f"initial.position={DEEP}"],
+                 ["run", "tilt-stabilize", "--set",
+                  "controller.q_position=[1e308,1e308,1e308,1e308,1e308,1e308]"],
+                 ["run", "tilt-stabilize", "--duration", "1e308"]):
+        p = subprocess_cli(*argv, "--out", str(tmp_path / "o")) if argv[0] == "run" else \
+            subprocess_cli(*argv)
+        assert p.returncode == 2, (argv[:3], p.stderr[-2000:])
+        assert_one_line(p.stderr)
 
 
 # ----------------------------------------------------------------------------- scenario.toml

@@ -103,7 +103,9 @@ class Scenario:
         raw = copy.deepcopy(self.raw)
         for k, v in sets.items():
             _set_path(raw, k, v, "(override)")
-        return resolve(raw, f"{self.name} (override)")
+        src = f"{self.name} (override)"
+        check_step_counts(raw, src)
+        return resolve(raw, src)
 
 
 # ----------------------------------------------------------------------------- loading
@@ -208,7 +210,48 @@ def load_scenario(name_or_path: str, sets: list[str] | tuple[str, ...] = (),
         raw["duration"] = duration
     if dt is not None:
         raw["dt"] = dt
+    check_step_counts(raw, src)
     return resolve(raw, src)
+
+
+MAX_COUNT = 2**53
+"""Most plant steps a duration, controller period or sample period may span: beyond it a
+count is no longer exact in a double, and near 2^63 it no longer fits the kernels'
+integers."""
+
+
+def check_step_counts(raw: Mapping[str, Any], src: str) -> None:
+    """Reject a duration, controller period or sample period of more than
+    :data:`MAX_COUNT` steps of dt (``--duration 1e308``, ``dt = 5e-324``,
+    ``control_rate = 1e-300``): the validation would overflow counting them. Values that
+    are not positive finite numbers are left to :func:`resolve` to report."""
+    def positive(key: str, value: Any) -> float | None:
+        try:
+            return check_number(src, key, value, positive=True)
+        except ConfigError:
+            return None
+
+    dt = positive("dt", raw.get("dt", 1e-3))
+    if dt is None:
+        return
+    if not math.isfinite(1.0 / dt):  # 1/dt is the default control rate
+        raise ConfigError(src, "dt", f"{dt:g} s is too small to compute with")
+    out = raw.get("output")
+    periods = {"duration": positive("duration", raw.get("duration")),
+               "output.sample_period": positive(
+                   "output.sample_period",
+                   out.get("sample_period") if isinstance(out, Mapping) else None)}
+    rate = positive("control_rate", raw.get("control_rate"))
+    if rate is not None:
+        periods["control_rate"] = 1.0 / rate
+    for key, period in periods.items():
+        if period is None:
+            continue
+        n = period / dt
+        if not n <= MAX_COUNT:  # also inf
+            what = key if key == "duration" else f"the period of {key}"
+            raise ConfigError(src, key, f"{what} ({period:g} s) / dt ({dt:g} s) = {n:.3g} "
+                              f"steps, more than can be counted ({MAX_COUNT:.3g})")
 
 
 # ----------------------------------------------------------------------------- validation

@@ -212,10 +212,21 @@ CASES: dict[str, Case] = {
     "dt-tiny-control-rate": lambda t, m: (
         ["run", "tilt-stabilize", "--dt", "1e-300", "--duration", "1e-290"],
         ["control_rate", "steps"]),
+    "duration-1e7-memory": lambda t, m: (
+        ["run", "tilt-stabilize", "--duration", "1e7"], ["GB", "samples", "--force"]),
     "control-rate-1e-300": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate", "steps"]),
     "design-control-rate-1e-300": lambda t, m: (
         ["design", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate"]),
+    "one-billion-steps": lambda t, m: (
+        ["run", "tilt-stabilize", "--duration", "1", "--dt", "1e-9"],
+        ["1e+09 plant steps", "--force"]),
+    "memory-limit-from-env": lambda t, m: (
+        _env(m, "0.00001", ["run", "tilt-stabilize", "--duration", "1"]),
+        ["ROTORLAB_MAX_MEMORY_GB", "GB"]),
+    "memory-limit-env-not-a-number": lambda t, m: (
+        _env(m, "lots", ["run", "tilt-stabilize", "--duration", "1"]),
+        ["ROTORLAB_MAX_MEMORY_GB", "'lots'"]),
 }
 
 
@@ -225,6 +236,11 @@ def _preset(tmp: Path, old: str, new: str) -> str:
     path = tmp / "preset.toml"
     path.write_text(text.replace(old, new))
     return str(path)
+
+
+def _env(monkeypatch: pytest.MonkeyPatch, value: str, argv: list[str]) -> list[str]:
+    monkeypatch.setenv("ROTORLAB_MAX_MEMORY_GB", value)
+    return argv
 
 
 @pytest.mark.parametrize("case", CASES)

@@ -94,10 +94,12 @@ def print_summary(metrics: dict[str, Any]) -> None:
 def _cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import compute_metrics
     from .scenarios.scenario import load_scenario
+    from .sim.resources import check_resources
     from .sim.simulate import simulate
 
     with _checking_input():
         sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
+        check_resources(sc, force=args.force)  # before any allocation or long work
     out = args.out or f"out/{sc.name}"
     t0 = time.perf_counter()
     res = simulate(sc)
@@ -188,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
     s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    s.add_argument("--force", action="store_true",
+                   help="run even above the step and memory limits (ROTORLAB_MAX_MEMORY_GB)")
     s.set_defaults(func=_cmd_run)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")

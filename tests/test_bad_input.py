@@ -202,6 +202,24 @@ CASES: dict[str, Case] = {
     "set-key-empty": lambda t, m: (["run", "tilt-stabilize", "--set", "=1"], ["--set"]),
     "set-key-empty-part": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "controller..type=1"], ["empty part"]),
+    # --out checked before the simulation
+    "out-is-a-file": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", _file(t)], ["--out", "is a file"]),
+    "out-under-a-file": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", os.path.join(_file(t), "sub")],
+        ["--out", "is a file, not a folder"]),
+    "out-unwritable-parent": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", _unwritable(t, m) + "/o"],
+        ["--out", "permission denied"]),
+    "out-under-proc": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", "/proc/rotorlab-test/o"],
+        ["--out", "cannot create files in /proc"]),
+    "out-name-too-long": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", str(t / LONG_NAME)], ["--out", "too long"]),
+    "out-trajectory-csv-is-a-folder": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", _with(t, "trajectory.csv/")],
+        ["--out", "trajectory.csv in it is a folder"]),
+    "out-empty": lambda t, m: (["run", "tilt-stabilize", "--out", ""], ["--out", "empty"]),
     # resource limits before work starts
     "duration-1e308": lambda t, m: (
         ["run", "tilt-stabilize", "--duration", "1e308"], ["duration", "inf steps"]),
@@ -238,6 +256,38 @@ def _preset(tmp: Path, old: str, new: str) -> str:
     return str(path)
 
 
+def _file(tmp: Path) -> str:
+    path = tmp / "a_file"
+    path.write_text("x")
+    return str(path)
+
+
+def _with(tmp: Path, entry: str) -> str:
+    out = tmp / "o"
+    out.mkdir()
+    (out / "metrics.json").write_text("{}")
+    if entry.endswith("/"):
+        (out / entry).mkdir()
+    else:
+        (out / entry).write_text("x")
+    return str(out)
+
+
+def _unwritable(tmp: Path, monkeypatch: pytest.MonkeyPatch) -> str:
+    """A folder without write permission (as root, the refusal is simulated)."""
+    d = tmp / "locked"
+    d.mkdir()
+    d.chmod(0o555)
+    real = os.access
+
+    def access(path, mode, *a, **k):
+        if os.path.realpath(path) == os.path.realpath(d) and mode & os.W_OK:
+            return False
+        return real(path, mode, *a, **k)
+    monkeypatch.setattr(os, "access", access)
+    return str(d)
+
+
 def _env(monkeypatch: pytest.MonkeyPatch, value: str, argv: list[str]) -> list[str]:
     monkeypatch.setenv("ROTORLAB_MAX_MEMORY_GB", value)
     return argv
@@ -256,6 +306,17 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simul
     assert_one_line(err, *named)
     assert not (tmp_path / "out_dir").exists() and not (tmp_path / "out").exists()
     assert time.perf_counter() - t0 < 60  # refused before any long work
+
+
+def test_the_out_checks_create_nothing(capsys, tmp_path, monkeypatch, no_simulation):
+    from rotorlab.analysis.output import check_out_dir
+
+    monkeypatch.chdir(tmp_path)
+    call(capsys, "run", "tilt-stabilize", "--out", str(tmp_path / LONG_NAME))
+    call(capsys, "run", "tilt-stabilize", "--out", "/proc/rotorlab-test/o")
+    target = tmp_path / "a" / "b" / "c"
+    assert check_out_dir(str(target)) == str(target.resolve())
+    assert os.listdir(tmp_path) == []
 
 
 def test_the_python_api_raises_the_same_one_line_config_error(capsys, tmp_path):
@@ -445,3 +506,13 @@ def test_a_set_value_that_is_not_utf8_is_refused(capsys, tmp_path):
     assert_one_line(err, "--set", "name", "not UTF-8")
 
 
+def test_the_default_out_folder_is_a_plain_name_under_out(capsys, tmp_path, monkeypatch):
+    """A scenario's name does not choose where the default output goes."""
+    monkeypatch.chdir(tmp_path)
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", 'name="../../up\\nhere"',
+                      "--duration", "0.01", "--no-plots")
+    assert rc == 0, err
+    assert sorted(n for n in os.listdir(tmp_path / "out") if not n.startswith(".")) == \
+        ["_.._up_here"]
+    assert not (tmp_path.parent / "up\nhere").exists()
+    assert cli.default_out("tilt-stabilize") == os.path.join("out", "tilt-stabilize")

@@ -12,6 +12,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import sys
 import time
 import traceback
@@ -91,16 +92,25 @@ def print_summary(metrics: dict[str, Any]) -> None:
     print("  " + "; ".join(extra))
 
 
+def default_out(name: str) -> str:
+    """``out/NAME``, with NAME made a plain folder name (a scenario's name may hold ``/``,
+    ``..`` or control characters)."""
+    safe = re.sub(r"[^A-Za-z0-9._+-]", "_", name).lstrip(".") or "scenario"
+    return os.path.join("out", safe)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import compute_metrics
+    from .analysis.output import check_out_dir
     from .scenarios.scenario import load_scenario
     from .sim.resources import check_resources
     from .sim.simulate import simulate
 
     with _checking_input():
         sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
-        check_resources(sc, force=args.force)  # before any allocation or long work
-    out = args.out or f"out/{sc.name}"
+        check_resources(sc, force=args.force)
+        out = args.out if args.out is not None else default_out(sc.name)
+        check_out_dir(out)  # before the simulation, so that no long run is lost
     t0 = time.perf_counter()
     res = simulate(sc)
     wall = time.perf_counter() - t0

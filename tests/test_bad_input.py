@@ -219,6 +219,9 @@ CASES: dict[str, Case] = {
     "out-trajectory-csv-is-a-folder": lambda t, m: (
         ["run", "tilt-stabilize", "--out", _with(t, "trajectory.csv/")],
         ["--out", "trajectory.csv in it is a folder"]),
+    "out-holds-foreign-file": lambda t, m: (
+        ["run", "tilt-stabilize", "--out", _with(t, "thesis.tex")],
+        ["--out", "thesis.tex in it is a file rotorlab did not write"]),
     "out-empty": lambda t, m: (["run", "tilt-stabilize", "--out", ""], ["--out", "empty"]),
     # resource limits before work starts
     "duration-1e308": lambda t, m: (

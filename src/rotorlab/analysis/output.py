@@ -1,18 +1,37 @@
 """Writing a run's files: ``trajectory.csv``, ``metrics.json``, ``scenario.toml``, figures.
 
-:func:`check_out_dir` tells, without creating anything, whether an output folder can be
+A run's files are one set, replaced as a whole: they are written into a temporary folder
+beside the output folder (``.NAME.tmp-XXXXXXXX`` in the same parent), which then takes the
+output folder's place, so that a run killed at any moment leaves either the previous
+complete set or the new one, and a run without figures leaves no figures of an earlier run.
+A lock file beside the folder (``.NAME.lock``) keeps two runs writing into the same folder
+from interleaving: the second waits for the first.
+
+An output folder that holds anything rotorlab did not write is refused rather than
+replaced. :func:`check_out_dir` tells, without creating anything, whether a folder can be
 written at all, so that the CLI can refuse a bad ``--out`` before a long simulation.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import json
 import os
+import re
 import secrets
+import shutil
 import stat
-from typing import Any
+import time
+from typing import Any, Callable, Iterator
 
 import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # not a POSIX system: writes are not locked against each other
+    fcntl = None  # type: ignore[assignment]
 
 from ..errors import ConfigError
 from ..scenarios.scenario import resolved_tables, to_toml
@@ -21,10 +40,20 @@ from .metrics import compute_metrics
 OUTPUT_FILES = ("trajectory.csv", "metrics.json", "scenario.toml")
 """The files of every run (figures are ``*.png`` beside them)."""
 
+LOCK_TIMEOUT = 600.0
+"""Seconds a run waits for another run writing into the same folder before it gives up."""
+
 _KEY = "--out"
+_SUFFIX_LEN = len(".old-") + 8  # what the temporary and aside names add to the folder's
+_TEMP = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-[0-9a-f]{8}")
 
 
 # ----------------------------------------------------------------------------- checks
+
+
+def _is_output_file(entry: os.DirEntry[str]) -> bool:
+    return ((entry.name in OUTPUT_FILES or entry.name.endswith(".png"))
+            and entry.is_file(follow_symlinks=False))
 
 
 def _bad(out_dir: str, problem: str) -> ConfigError:
@@ -45,13 +74,14 @@ def _probe(folder: str, out_dir: str) -> None:
 
 
 def check_out_dir(out_dir: str) -> str:
-    """Check that the output folder ``out_dir`` can be written and return its absolute path,
-    creating nothing. A :class:`ConfigError` naming ``out_dir`` and ``--out`` otherwise: an
-    existing file, a path under a file, a parent that cannot be written, a name too long,
-    or a folder where a run's file should go (``trajectory.csv`` as a folder, say)."""
+    """Check that the output folder ``out_dir`` can be written (created, or replaced as a
+    whole) and return its absolute path, creating nothing. A :class:`ConfigError` naming
+    ``out_dir`` and ``--out`` otherwise: an existing file, a path under a file, a parent
+    that cannot be written, a name too long, or a folder holding anything but a run's
+    files (``trajectory.csv`` as a folder, say)."""
     if not out_dir or not str(out_dir).strip():
         raise _bad(out_dir, "the output folder's name is empty")
-    target = os.path.realpath(out_dir)
+    target = os.path.realpath(out_dir)  # a link to a folder: its target is replaced
     parent, name = os.path.split(target)
     if not name:
         raise _bad(out_dir, "the root folder cannot be an output folder")
@@ -60,9 +90,12 @@ def check_out_dir(out_dir: str) -> str:
         path_max = os.pathconf(_existing_ancestor(parent), "PC_PATH_MAX")
     except (OSError, ValueError):
         name_max, path_max = 255, 4096
-    longest = max(len(n) for n in OUTPUT_FILES)
-    if len(os.fsencode(target)) + longest + 1 >= path_max:
-        raise _bad(out_dir, f"the path is too long (at most {path_max - longest - 2} bytes)")
+    if len(os.fsencode(name)) + _SUFFIX_LEN + 1 > name_max:
+        raise _bad(out_dir, f"the folder's name is too long ({len(os.fsencode(name))} bytes; "
+                   f"at most {name_max - _SUFFIX_LEN - 1})")
+    if len(os.fsencode(target)) + _SUFFIX_LEN + 1 >= path_max:
+        raise _bad(out_dir, f"the path is too long (at most {path_max - _SUFFIX_LEN - 2} "
+                   "bytes)")
     for part in target.split(os.sep):
         if len(os.fsencode(part)) > name_max:
             raise _bad(out_dir, f"a folder name in the path is too long (at most "
@@ -83,12 +116,21 @@ def check_out_dir(out_dir: str) -> str:
         return target
     if not stat.S_ISDIR(st.st_mode):
         raise _bad(out_dir, "exists and is a file, not a folder")
-    for f in OUTPUT_FILES:
-        path = os.path.join(target, f)
-        if os.path.lexists(path) and not (os.path.isfile(path) and not os.path.islink(path)):
-            kind = "a folder" if os.path.isdir(path) else "not a plain file"
-            raise _bad(out_dir, f"{f} in it is {kind}, not a run's file")
-    _probe(target, out_dir)
+    try:
+        with os.scandir(target) as it:
+            for entry in it:
+                if not _is_output_file(entry):
+                    kind = ("a folder" if entry.is_dir(follow_symlinks=False) else
+                            "a link" if entry.is_symlink() else "a file")
+                    what = (f"is {kind}, not a run's file" if entry.name in OUTPUT_FILES
+                            else f"is {kind} rotorlab did not write")
+                    raise _bad(out_dir, f"{entry.name} in it {what}; a run replaces the "
+                               "whole folder: give a new or empty folder, or remove it")
+    except OSError as e:
+        raise _bad(out_dir, f"cannot look into it: {e.strerror or e}") from None
+    if not os.access(target, os.W_OK | os.X_OK):
+        raise _bad(out_dir, "cannot replace its files: permission denied")
+    _probe(parent, out_dir)
     return target
 
 
@@ -111,20 +153,137 @@ def _first_non_folder(path: str) -> str:
     return path
 
 
+# ----------------------------------------------------------------------------- swap
+
+
+def _rename_exchange() -> Callable[[str, str], None] | None:
+    """Linux's ``renameat2(RENAME_EXCHANGE)``: swap two paths in one step, or ``None``."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                   ctypes.c_uint]
+    at_fdcwd, rename_exchange = -100, 2
+
+    def exchange(a: str, b: str) -> None:
+        if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) != 0:
+            e = ctypes.get_errno()
+            raise OSError(e, os.strerror(e), a, None, b)
+    return exchange
+
+
+_exchange = _rename_exchange()
+
+
+def _unique(parent: str, name: str, kind: str) -> str:
+    return os.path.join(parent, f".{name}.{kind}-{secrets.token_hex(4)}")
+
+
+def _swap_in(new: str, target: str) -> None:
+    """Put the folder ``new`` in the place of ``target`` and remove what was there.
+
+    With ``renameat2(RENAME_EXCHANGE)`` the two swap in one step; without it (another
+    system, a file system that lacks it) the old folder is renamed aside, the new one in,
+    and the old one removed: a kill between the two renames leaves the old set aside,
+    which the next write into the folder puts back (:func:`_recover`)."""
+    parent, name = os.path.split(target)
+    if not os.path.lexists(target):
+        os.rename(new, target)
+        return
+    if _exchange is not None:
+        try:
+            _exchange(new, target)
+        except OSError as e:
+            if e.errno not in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP,
+                               errno.EPERM):
+                raise
+        else:
+            shutil.rmtree(new, ignore_errors=True)  # now the old set
+            return
+    old = _unique(parent, name, "old")
+    os.rename(target, old)
+    try:
+        os.rename(new, target)
+    except BaseException:
+        os.rename(old, target)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _recover(parent: str, name: str) -> None:
+    """Clean up after a run killed while writing into ``parent/name`` (call holding the
+    lock): remove its temporary folders, and put an old set renamed aside back in place
+    when the folder itself is missing."""
+    target = os.path.join(parent, name)
+    try:
+        entries = [e.name for e in os.scandir(parent)]
+    except OSError:
+        return
+    for entry in sorted(entries):
+        m = _TEMP.fullmatch(entry)
+        if not m or m["name"] != name:
+            continue
+        path = os.path.join(parent, entry)
+        if m["kind"] == "old" and not os.path.lexists(target):
+            os.rename(path, target)
+        else:
+            shutil.rmtree(path, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _locked(parent: str, name: str, out_dir: str, timeout: float) -> Iterator[None]:
+    """Hold the lock file ``parent/.name.lock`` (``flock``), waiting up to ``timeout`` s."""
+    if fcntl is None:
+        yield
+        return
+    path = os.path.join(parent, f".{name}.lock")
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() >= deadline:
+                    raise _bad(out_dir, f"another run has been writing into it for more "
+                               f"than {timeout:g} s (lock file {path})") from None
+                time.sleep(0.05)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
 # ----------------------------------------------------------------------------- writing
 
 
-def write_outputs(result: Any, out_dir: str, plots: bool = True) -> list[str]:
-    """Write every output file of ``result`` into ``out_dir`` (created); returns the paths.
+def write_outputs(result: Any, out_dir: str, plots: bool = True,
+                  lock_timeout: float = LOCK_TIMEOUT) -> list[str]:
+    """Write every output file of ``result`` into ``out_dir``, replacing the folder's
+    previous set as a whole (see the module's description); returns the paths.
 
     Raises :class:`ConfigError` (naming ``out_dir`` and ``--out``) when the folder cannot be
-    written."""
-    check_out_dir(out_dir)
+    written, and when another run holds it for more than ``lock_timeout`` s."""
+    target = check_out_dir(out_dir)
+    parent, name = os.path.split(target)
     try:
-        os.makedirs(out_dir, exist_ok=True)
-        return _write_files(result, out_dir, plots)
+        os.makedirs(parent, exist_ok=True)
+        with _locked(parent, name, out_dir, lock_timeout):
+            _recover(parent, name)
+            check_out_dir(out_dir)  # again: another run may have changed it meanwhile
+            tmp = _unique(parent, name, "tmp")
+            os.mkdir(tmp)
+            try:
+                written = _write_files(result, tmp, plots)
+                _swap_in(tmp, target)
+            except BaseException:
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise
     except OSError as e:  # a full disk, a folder removed under us, ...
         raise _bad(out_dir, f"cannot write the files: {e.strerror or e}") from None
+    return [os.path.join(out_dir, os.path.basename(p)) for p in written]
 
 
 def _write_files(result: Any, out_dir: str, plots: bool) -> list[str]:

@@ -1,27 +1,51 @@
 """``rotorlab`` command line: list, run, params, design, bench.
 
-Exit codes: 0 success; 2 bad input (one line on stderr naming the file, the key and what is
-wrong); 3 the simulation failed (its files are still written).
+Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
+``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
+wrong); 3 the simulation failed (its files are still written); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
+import re
 import sys
 import time
-from typing import Any, Sequence
+import traceback
+import warnings
+from typing import Any, Iterator, Sequence
 
-from .errors import ConfigError
+from .errors import LINE_PREFIX, MAX_MESSAGE, ConfigError, shorten
 
-EXIT_OK, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 2, 3
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 1, 2, 3
+EXIT_INTERRUPTED = 130
+DEBUG_ENV = "ROTORLAB_DEBUG"
+
+
+def _say(message: str) -> None:
+    """One line on stderr: ``rotorlab: MESSAGE``, escaped and shortened."""
+    sys.stderr.write(f"{LINE_PREFIX}{shorten(message, MAX_MESSAGE)}\n")
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2
-        sys.stderr.write(f"rotorlab: {message}\n")
+        _say(message)
         raise SystemExit(EXIT_BAD_INPUT)
+
+
+@contextlib.contextmanager
+def _checking_input() -> Iterator[None]:
+    """Around loading and validation: a warning raised there (scipy's RuntimeWarning on
+    absurd LQR weights, say) must not print before the one error line of a rejected input.
+    Warnings are held; on success each is written as one line, on an error dropped."""
+    with warnings.catch_warnings(record=True) as held:
+        yield
+    for w in held:
+        _say(f"warning: {w.category.__name__}: {w.message}")
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -68,13 +92,25 @@ def print_summary(metrics: dict[str, Any]) -> None:
     print("  " + "; ".join(extra))
 
 
+def default_out(name: str) -> str:
+    """``out/NAME``, with NAME made a plain folder name (a scenario's name may hold ``/``,
+    ``..`` or control characters)."""
+    safe = re.sub(r"[^A-Za-z0-9._+-]", "_", name).lstrip(".") or "scenario"
+    return os.path.join("out", safe)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import compute_metrics
+    from .analysis.output import check_out_dir
     from .scenarios.scenario import load_scenario
+    from .sim.resources import check_resources
     from .sim.simulate import simulate
 
-    sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
-    out = args.out or f"out/{sc.name}"
+    with _checking_input():
+        sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
+        check_resources(sc, force=args.force)
+        out = args.out if args.out is not None else default_out(sc.name)
+        check_out_dir(out)  # before the simulation, so that no long run is lost
     t0 = time.perf_counter()
     res = simulate(sc)
     wall = time.perf_counter() - t0
@@ -90,8 +126,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_params(args: argparse.Namespace) -> int:
     from .params import UNITS, inertia_warnings, load_preset, preset_dict
 
-    v = load_preset(args.name)
-    data, src = preset_dict(args.name)
+    with _checking_input():
+        v = load_preset(args.name)
+        data, src = preset_dict(args.name)
     print(f"{v.name}: {data.get('description', '')}")
     print(f"  source: {v.source}")
     for table in ("vehicle", "motor"):
@@ -114,7 +151,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from .control.design import design_report
     from .scenarios.scenario import load_scenario
 
-    sc = load_scenario(args.scenario, args.set or [])
+    with _checking_input():
+        sc = load_scenario(args.scenario, args.set or [])
     rep = design_report(sc)
     if args.json:
         print(json.dumps(rep, indent=2))
@@ -162,6 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
     s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    s.add_argument("--force", action="store_true",
+                   help="run even above the step and memory limits (ROTORLAB_MAX_MEMORY_GB)")
     s.set_defaults(func=_cmd_run)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")
@@ -178,17 +218,36 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _debug() -> bool:
+    return os.environ.get(DEBUG_ENV, "").strip() not in ("", "0")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the exit code."""
+    """Entry point; returns the exit code. Whatever happens, the user sees one line on
+    stderr, never a traceback (unless ``ROTORLAB_DEBUG=1`` asks for it)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
     except ConfigError as e:
-        sys.stderr.write(f"rotorlab: {e}\n")
+        sys.stderr.write(f"{LINE_PREFIX}{e}\n")
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early
         sys.stderr.close()
         return EXIT_OK
+    except KeyboardInterrupt:
+        _say("interrupted")
+        return EXIT_INTERRUPTED
+    except MemoryError:
+        _say("out of memory: shorten the duration or record less often "
+             "(output.sample_period)")
+        return EXIT_INTERNAL
+    except Exception as e:  # the last resort: a bug
+        if _debug():
+            traceback.print_exc()
+        text = shorten(str(e), 120)
+        sys.stderr.write(f"{LINE_PREFIX}internal error: {type(e).__name__}: {text} (please "
+                         f"report this; set {DEBUG_ENV}=1 for the traceback)\n")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

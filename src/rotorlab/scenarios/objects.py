@@ -139,9 +139,27 @@ class Output:
                 "Output", "sample_period", self.sample_period, positive=True))
 
 
-def steps_of(owner: str, key: str, period: float, dt: float) -> int:
-    """``period / dt`` when it is a whole number >= 1, else a ``ConfigError``."""
+MAX_COUNT = 2**53
+"""Most plant steps a duration, controller period or sample period may span: beyond it a
+count is no longer exact in a double, and near 2^63 it no longer fits the kernels'
+integers (``--duration 1e308``, ``dt = 5e-324``, ``control_rate = 1e-300``)."""
+
+
+def count_of(owner: str, key: str, period: float, dt: float) -> float:
+    """``period / dt``, steps of ``dt`` in ``period``, when at most ``MAX_COUNT``, else a
+    ``ConfigError`` giving the count."""
     n = period / dt
+    if not n <= MAX_COUNT:  # also inf
+        what = key if key == "duration" else f"the period of {key}"
+        raise ConfigError(owner, key, f"{what} ({period:g} s) / dt ({dt:g} s) = {n:.3g} "
+                          f"steps, more than can be counted ({MAX_COUNT:.3g})")
+    return n
+
+
+def steps_of(owner: str, key: str, period: float, dt: float) -> int:
+    """``period / dt`` when it is a whole number from 1 to ``MAX_COUNT``, else a
+    ``ConfigError``."""
+    n = count_of(owner, key, period, dt)
     if not math.isfinite(n) or abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
         raise ConfigError(owner, key, f"must be a whole multiple of dt = {dt:g} s")
     return int(round(n))
@@ -213,11 +231,13 @@ class Scenario:
         object.__setattr__(self, "dt", dt)
         if dt > duration:
             raise ConfigError(n, "dt", "is longer than the duration")
+        if not math.isfinite(1.0 / dt):  # 1/dt is the default control rate
+            raise ConfigError(n, "dt", f"{dt:g} s is too small to compute with")
         rate = 1.0 / dt if self.control_rate is None else real(
             n, "control_rate", self.control_rate, positive=True)
         object.__setattr__(self, "control_rate", rate)
         steps_of(n, "control_rate", 1.0 / rate, dt)
-        steps = duration / dt
+        steps = count_of(n, "duration", duration, dt)
         if abs(steps - round(steps)) > 1e-6 * steps:
             raise ConfigError(n, "duration", f"must be a whole multiple of dt = {dt:g} s")
         every = steps_of(n, "output.sample_period", self.sample_period, dt)

@@ -22,10 +22,11 @@ from .. import config as cfg
 from ..control.base import CONTROLLERS
 from ..disturbances.base import DISTURBANCES
 from ..errors import ConfigError
-from ..params import (ModelOptions, VehicleParams, check_keys, preset_dict, read_toml,
-                      vehicle_from_dict, vehicle_to_dict)
+from ..params import (ModelOptions, VehicleParams, check_keys, check_nesting, check_number,
+                      parse_toml, preset_dict,
+                      read_toml, vehicle_from_dict, vehicle_to_dict)
 from ..references.base import REFERENCES
-from .objects import Initial, Limits, Metrics, Output, Scenario
+from .objects import MAX_COUNT, Initial, Limits, Metrics, Output, Scenario
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
         "vehicle_overrides", "model", "controller", "reference", "disturbances", "initial",
@@ -34,7 +35,7 @@ _VEH_OVERRIDE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "j_rotor", "j_t
                  "arm_length", "rotor_speed_max", "tilt_max_deg", "tilt_rate_max",
                  "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
 
-__all__ = ["Initial", "Limits", "Metrics", "Output", "Scenario", "builtin_names",
+__all__ = ["MAX_COUNT", "Initial", "Limits", "Metrics", "Output", "Scenario", "builtin_names",
            "load_raw", "load_scenario", "parse_set", "resolve", "resolved_tables",
            "scenario_with", "to_toml"]
 
@@ -82,20 +83,39 @@ def load_raw(name_or_path: str, _depth: int = 0) -> tuple[dict[str, Any], str]:
 
 
 def parse_set(item: str) -> tuple[str, Any]:
-    """``KEY=VALUE`` with VALUE read as a TOML value (bare words are strings)."""
+    """``KEY=VALUE`` with VALUE read as one TOML value (bare words are strings).
+
+    A VALUE that is TOML but more than one value (a newline, then another key), an integer
+    longer than Python reads, nesting too deep or bytes that are not UTF-8 (from the command
+    line) is a :class:`ConfigError`.
+    """
     if "=" not in item:
         raise ConfigError("--set", item, "expected KEY=VALUE")
     key, text = item.split("=", 1)
     key = key.strip()
+    if not key:
+        raise ConfigError("--set", item, "expected KEY=VALUE (the key is empty)")
+    for part, what in ((key, "key"), (text, "value")):
+        try:
+            part.encode("utf-8")
+        except UnicodeEncodeError:  # a byte of argv that is not UTF-8 (surrogateescape)
+            raise ConfigError("--set", key, f"the {what} is not UTF-8 text") from None
     try:
-        value = tomllib.loads(f"v = {text}")["v"]
+        parsed = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
-        value = text.strip()
-    return key, value
+        return key, text.strip()
+    except (RecursionError, ValueError):
+        parsed = parse_toml(f"v = {text}", "--set", key)  # raises the one-line error
+    if set(parsed) != {"v"}:
+        raise ConfigError("--set", key, f"the value must be one TOML value, got {text!r}")
+    check_nesting("--set", parsed["v"], key)
+    return key, parsed["v"]
 
 
 def _set_path(raw: dict[str, Any], key: str, value: Any, src: str) -> None:
     parts = key.split(".")
+    if any(not p.strip() for p in parts):
+        raise ConfigError(src, key, "empty part in the dotted key")
     node = raw
     for p in parts[:-1]:
         nxt = node.get(p)
@@ -295,10 +315,32 @@ def scenario_with(sc: Scenario, sets: Mapping[str, Any]) -> Scenario:
     raw = resolved_tables(sc)
     for k, v in sets.items():
         _set_path(raw, k, v, "(override)")
-    return resolve(raw, f"{sc.name} (override)")
+    src = f"{sc.name} (override)"
+    return resolve(raw, src)
 
 
 # ----------------------------------------------------------------------------- writing
+
+
+_TOML_ESCAPES = {"\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r",
+                 '"': '\\"', "\\": "\\\\"}
+
+
+def _toml_string(v: str) -> str:
+    """A TOML basic string: quote, backslash and every control character (U+0000-U+001F,
+    U+007F) escaped as the TOML spec requires (short forms, else ``\\uXXXX``), so any
+    string a scenario holds reads back as itself."""
+    out = []
+    for c in v:
+        if c in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[c])
+        elif c < " " or c == "\x7f":
+            out.append(f"\\u{ord(c):04X}")
+        elif "\ud800" <= c <= "\udfff":  # not a Unicode scalar value: TOML cannot hold it
+            raise ValueError(f"cannot write the lone surrogate U+{ord(c):04X} as TOML")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
 
 
 def _toml_value(v: Any) -> str:
@@ -307,7 +349,7 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, (int, float)):
         return repr(float(v)) if isinstance(v, float) else str(v)
     if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+        return _toml_string(v)
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_toml_value(e) for e in v) + "]"
     raise TypeError(f"cannot write {v!r} as TOML")

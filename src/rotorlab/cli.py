@@ -147,6 +147,10 @@ def _fmt_matrix(rows: list[list[float]], fmt: str = "12.4e") -> str:
     return "\n".join("    " + " ".join(format(x, fmt) for x in r) for r in rows)
 
 
+_DESIGN_COMMON = ("scenario", "controller", "allocation_matrix", "lqr_gains",
+                  "closed_loop_poles", "hover", "hover_at_reference_attitude", "params")
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
     from .control.design import design_report
     from .scenarios.scenario import load_scenario
@@ -165,7 +169,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
             print(f"  LQR gain K_{k} (3x6, per axis [error, error rate])")
             print(_fmt_matrix(rep["lqr_gains"][k], "10.4f"))
     else:
-        print(f"  SMC: {json.dumps(rep['smc'])}")
+        own = {k: v for k, v in rep.items() if k not in _DESIGN_COMMON}
+        if own:
+            print(f"  {rep['controller']}: {json.dumps(own)}")
     for k, poles in rep["closed_loop_poles"].items():
         print(f"  closed-loop poles ({k}): " + ", ".join(
             f"{re:.3f}{im:+.3f}j" for re, im in poles))

@@ -104,7 +104,7 @@ def test_a_write_error_is_one_line_and_keeps_the_previous_set(runs, tmp_path, mo
 
     def full(*args, **kwargs):
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(output.np, "savetxt", full)
+    monkeypatch.setattr(output, "write_table", full)
     with pytest.raises(ConfigError) as e:
         output.write_outputs(b, str(out), plots=False)
     assert "No space left on device" in str(e.value) and e.value.key == "--out"

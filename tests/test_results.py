@@ -453,3 +453,23 @@ def test_a_hand_made_batch_result_without_the_new_fields_still_summarises():
     assert np.isnan(table["final_position_error"]).all()
     assert np.isnan(table["position_rmse"]).all()     # no summary samples: NaN, not 0
     assert list(table["status"]) == [Status.OK, Status.FLIP]
+
+
+def test_run_writes_the_trajectory_in_every_format_asked_and_each_reads_back_the_same(
+        tmp_path, capsys):
+    from rotorlab import cli
+    from rotorlab.analysis.formats import read_table
+
+    out = tmp_path / "o"
+    rc = cli.main(["run", "tilt-stabilize", "--duration", "0.2", "--no-plots", "--out",
+                   str(out), "--formats", "csv,npz,mat,parquet"])
+    assert rc == 0, capsys.readouterr().err
+    names, table = read_table(out / "trajectory.csv")
+    for fmt in ("npz", "mat", "parquet"):
+        n2, t2 = read_table(out / f"trajectory.{fmt}")
+        assert len(n2) == len(names)
+        np.testing.assert_array_equal(t2, table)
+    rc = cli.main(["run", "tilt-stabilize", "--out", str(tmp_path / "p"), "--formats", "xls"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "xls" in err
+    assert not (tmp_path / "p").exists()

@@ -101,7 +101,7 @@ def default_out(name: str) -> str:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import compute_metrics
-    from .analysis.output import check_out_dir
+    from .analysis.output import check_formats, check_out_dir
     from .scenarios.scenario import load_scenario
     from .sim.resources import check_resources
     from .sim.simulate import simulate
@@ -110,11 +110,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
         check_resources(sc, force=args.force)
         out = args.out if args.out is not None else default_out(sc.name)
+        formats = check_formats(args.formats)
         check_out_dir(out)  # before the simulation, so that no long run is lost
     t0 = time.perf_counter()
     res = simulate(sc)
     wall = time.perf_counter() - t0
-    res.write(out, plots=not args.no_plots)
+    res.write(out, plots=not args.no_plots, formats=formats)
     print_summary(compute_metrics(res))
     print(f"  simulated {res.steps} steps in {wall:.3f} s; files in {out}/")
     if not res.ok:
@@ -206,6 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
     s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    s.add_argument("--formats", default="csv", metavar="LIST",
+                   help="trajectory file formats, comma-separated: csv, npz, mat, parquet "
+                        "(default csv)")
     s.add_argument("--force", action="store_true",
                    help="run even above the step and memory limits (ROTORLAB_MAX_MEMORY_GB)")
     s.set_defaults(func=_cmd_run)

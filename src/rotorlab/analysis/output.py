@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import importlib.util
 import json
 import os
 import re
@@ -24,7 +25,7 @@ import secrets
 import shutil
 import stat
 import time
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -35,6 +36,7 @@ except ImportError:  # not a POSIX system: writes are not locked against each ot
 
 from ..errors import ConfigError
 from ..scenarios.scenario import resolved_tables, to_toml
+from .formats import FORMATS, write_table
 from .metrics import compute_metrics
 
 OUTPUT_FILES = ("trajectory.csv", "metrics.json", "scenario.toml")
@@ -260,12 +262,16 @@ def _locked(parent: str, name: str, out_dir: str, timeout: float) -> Iterator[No
 
 
 def write_outputs(result: Any, out_dir: str, plots: bool = True,
-                  lock_timeout: float = LOCK_TIMEOUT) -> list[str]:
+                  lock_timeout: float = LOCK_TIMEOUT,
+                  formats: Sequence[str] = ("csv",)) -> list[str]:
     """Write every output file of ``result`` into ``out_dir``, replacing the folder's
-    previous set as a whole (see the module's description); returns the paths.
+    previous set as a whole (see the module's description); returns the paths. The
+    trajectory is written once per format in ``formats`` (``analysis.formats.FORMATS``:
+    ``trajectory.csv``, ``.npz``, ``.mat``, ``.parquet``), every number exactly.
 
     Raises :class:`ConfigError` (naming ``out_dir`` and ``--out``) when the folder cannot be
     written, and when another run holds it for more than ``lock_timeout`` s."""
+    formats = check_formats(formats)
     target = check_out_dir(out_dir)
     parent, name = os.path.split(target)
     try:
@@ -276,7 +282,7 @@ def write_outputs(result: Any, out_dir: str, plots: bool = True,
             tmp = _unique(parent, name, "tmp")
             os.mkdir(tmp)
             try:
-                written = _write_files(result, tmp, plots)
+                written = _write_files(result, tmp, plots, formats)
                 _swap_in(tmp, target)
             except BaseException:
                 shutil.rmtree(tmp, ignore_errors=True)
@@ -286,12 +292,30 @@ def write_outputs(result: Any, out_dir: str, plots: bool = True,
     return [os.path.join(out_dir, os.path.basename(p)) for p in written]
 
 
-def _write_files(result: Any, out_dir: str, plots: bool) -> list[str]:
+def check_formats(formats: Sequence[str], source: str = "--formats") -> tuple[str, ...]:
+    """``formats`` as a tuple of known table formats (``ConfigError`` otherwise; parquet
+    needs pyarrow, checked here so that a run is not lost to it afterwards)."""
+    if isinstance(formats, str):
+        formats = tuple(f.strip() for f in formats.split(","))
+    out = tuple(dict.fromkeys(formats))
+    if not out:
+        raise ConfigError(source, "formats", f"give at least one of {', '.join(FORMATS)}")
+    for f in out:
+        if f not in FORMATS:
+            raise ConfigError(source, "formats", f"unknown format {f!r} (known: "
+                              f"{', '.join(FORMATS)})")
+    if "parquet" in out and importlib.util.find_spec("pyarrow") is None:
+        raise ConfigError(source, "formats", "parquet needs pyarrow: pip install "
+                          "'rotorlab[pandas]'")
+    return out
+
+
+def _write_files(result: Any, out_dir: str, plots: bool,
+                 formats: Sequence[str] = ("csv",)) -> list[str]:
     """Write the files of ``result`` into the existing folder ``out_dir``."""
     names, table = result.columns()
-    csv_path = os.path.join(out_dir, "trajectory.csv")
-    np.savetxt(csv_path, table, delimiter=",", header=",".join(names), comments="",
-               fmt="%.10g")
+    tables = [write_table(names, table, os.path.join(out_dir, "trajectory"), f)
+              for f in formats]
     metrics = compute_metrics(result)
     metrics_path = os.path.join(out_dir, "metrics.json")
     with open(metrics_path, "w", encoding="utf-8") as f:
@@ -302,7 +326,7 @@ def _write_files(result: Any, out_dir: str, plots: bool) -> list[str]:
         f.write("# The fully resolved scenario of this run: `rotorlab run scenario.toml` "
                 "repeats it.\n")
         f.write(to_toml(resolved_tables(result.scenario)) + "\n")
-    paths = [csv_path, metrics_path, toml_path]
+    paths = [*tables, metrics_path, toml_path]
     if plots and len(result.t) > 1:
         from .plots import write_figures
 

@@ -330,12 +330,14 @@ class SimResult(Recordings):
         return pd.DataFrame(table[:, 1:], columns=names[1:],
                             index=pd.Index(table[:, 0], name=names[0]))
 
-    def write(self, out_dir: str, plots: bool = True) -> list[str]:
-        """Write ``trajectory.csv``, ``metrics.json``, ``scenario.toml`` and figures into
-        ``out_dir``; returns the paths written."""
+    def write(self, out_dir: str, plots: bool = True,
+              formats: tuple[str, ...] | list[str] = ("csv",)) -> list[str]:
+        """Write the trajectory (one file per format of ``formats``: ``"csv"``, ``"npz"``,
+        ``"mat"``, ``"parquet"``), ``metrics.json``, ``scenario.toml`` and figures into
+        ``out_dir``, replacing its previous set whole; returns the paths written."""
         from ..analysis.output import write_outputs
 
-        return write_outputs(self, out_dir, plots=plots)
+        return write_outputs(self, out_dir, plots=plots, formats=formats)
 
 
 @dataclass

@@ -408,7 +408,7 @@ def test_a_control_update_of_the_python_controller_costs_milliseconds(flights):
     """Each update runs the callable (numpy on 3-vectors: tens of microseconds), builds the
     observation and steps the compiled plant one control period: 4 to 8 ms of CPU time on a
     busy 2-core machine (the threads of the parallel step counted, waiting included; 2 ms
-    of wall time when the machine is idle); 20 ms allowed. Before ``sim.dispatch.bind_key``,
+    of wall time when the machine is idle); 20 ms allowed. Before ``sim.dispatch.call_keyed``
     numba typed both kernels anew at every update: 55 ms."""
     meta = flights["python"].meta("python")
     updates = meta["steps"] // meta["control_every"]
@@ -474,36 +474,6 @@ def test_kernel_key_names_each_outside_plugin_by_a_hash_of_its_file(flights):
 
     assert flights["python"].report["kernel_key"] == kernel_key()
     assert "@" not in kernel_key()
-
-
-def test_bind_key_calls_the_same_compiled_kernel_with_the_key_fixed():
-    """In this process (rotorlab's own key; after the subprocesses, so that the kernel is in
-    the on-disk cache): the bound kernel writes what the kernel writes, a second call does
-    not type the kernel again, and a kernel without a key argument is refused."""
-    import rotorlab as rl
-    from rotorlab.sim.closed_loop import fill_group, observe_groups
-    from rotorlab.sim.dispatch import bind_key, kernel_key
-    from rotorlab.sim.external import GroupArrays
-
-    sc = rl.Scenario(vehicle=rl.load_preset("paper2"), controller=rl.External("m:f"),
-                     reference=rl.Circle(radius=1.0, period=4.0), duration=1.0)
-    args = (sc.x0[None], sc.params[None], sc.controller_vector()[None],
-            sc.reference_params[None], sc.disturbance_params[None])
-    a, b = GroupArrays(*args), GroupArrays(*args)
-    key = kernel_key()
-    kind = rl.REFERENCES.code("circle")
-    observe_groups(a.Gs, a.nls, key, kind, 0.7)
-    bound = bind_key(observe_groups, key)
-    bound(b.Gs, b.nls, kind, 0.7)
-    np.testing.assert_array_equal(a.Gs, b.Gs)
-    assert np.any(a.region("reference") != 0.0)
-    t0 = time.perf_counter()
-    for _ in range(20):
-        bound(b.Gs, b.nls, kind, 0.7)
-    assert (time.perf_counter() - t0) / 20 < 2e-3          # the usual call: 15 ms
-    np.testing.assert_array_equal(a.Gs, b.Gs)
-    with pytest.raises(TypeError, match="no argument named key"):
-        bind_key(fill_group, key)
 
 
 # ----------------------------------------------------------------------------- the page

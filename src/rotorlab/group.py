@@ -49,7 +49,7 @@ G_SUM = GROUP.add("summary", L.NSUM)
 G_CACHE = GROUP.add("summary_cache", 7,
                     doc="last reference attitude and its quaternion (qw = 0: none)")
 G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
-G_OBS = GROUP.add("observation", 6, doc="Euler angles and Euler rates for observers")
+G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
 G_CHK = GROUP.add("check", doc="status code of the last check")
 G_LIVE = GROUP.add("live", doc="1 while the lane's vehicle flies, 0 once retired")
 G_STATUS = GROUP.add("status", doc="the vehicle's status code at this step")

@@ -263,6 +263,13 @@ EXT_NONE = -0.0
 number, signed zeros included, exactly as it is, so a run without disturbances is
 bit-identical to the plant without the term."""
 
+# --- what a controller outside the kernel observes beside the state ---------------------
+OBSERVATION = Layout("observation")
+OBS_EULER0 = OBSERVATION.add("euler", 3, unit="rad", doc="phi, theta, psi (ZYX)")
+OBS_EULER_RATE0 = OBSERVATION.add("euler_rate", 3, unit="rad/s",
+                                  doc="as the compiled controllers compute them")
+NOBS = OBSERVATION.size
+
 # --- what the run keeps of each vehicle ---------------------------------------------------
 SUMMARY = Layout("summary")
 S_POS_SQ = SUMMARY.add("position_error_sq_sum", unit="m^2")
@@ -291,6 +298,6 @@ into SIMD instructions (several vehicles per instruction); a lone vehicle is a g
 lane, through the same code. The rows are declared in ``rotorlab.group``."""
 
 ALL_LAYOUTS: tuple[Layout, ...] = (STATE, COMMAND, PARAMS, REFERENCE, REF_PARAMS,
-                                   CONTROLLER, EXTERNAL, SUMMARY, LIMITS)
+                                   CONTROLLER, EXTERNAL, OBSERVATION, SUMMARY, LIMITS)
 """The shared layouts (plug-ins' own slots and the group rows are declared beside their
 code); ``tests/test_layout.py`` checks every one."""

@@ -41,6 +41,7 @@ C_FF = SLOTS.add("feedforward", doc="1: add the reference's accelerations")
 AUX_NAMES = ("Fx_cmd", "Fy_cmd", "Fz_cmd", "Mx_cmd", "My_cmd", "Mz_cmd", "alloc_flags",
              "unused")
 """Diagnostics: the body wrench demanded (FRD, N and N m) and the allocation flags."""
+A_FLAGS = AUX_NAMES.index("alloc_flags")
 
 PAPER_Q_POS = (81.7, 12.4, 81.7, 12.4, 81.7, 12.4)
 PAPER_Q_ATT = (15.0, 2.8, 15.0, 2.8, 15.0, 2.8)
@@ -197,7 +198,7 @@ def lqr_group(G: np.ndarray, nl: int) -> None:
     """The LQR law for lanes ``0:nl`` of a group array (``rotorlab.group``)."""
     for l in range(nl):
         lqr_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX)
-        G[at(G_CFLAGS, l)] = G[at(G_AUX + 6, l)]
+        G[at(G_CFLAGS, l)] = G[at(G_AUX + A_FLAGS, l)]
 
 
 @jit_alloc

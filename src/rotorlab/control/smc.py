@@ -58,6 +58,7 @@ C_MINV = SLOTS.add("mixer_inverse", 16, doc="4x4 row-major")
 MODE_ATTITUDE, MODE_POSITION = 0, 1
 AUX_NAMES = ("S_phi", "S_theta", "S_psi", "S_x", "S_y", "S_z", "lyapunov_V", "alloc_flags")
 """Diagnostics: the sliding surfaces, the Lyapunov function (eq. 21, 25), the flags."""
+A_FLAGS = AUX_NAMES.index("alloc_flags")
 SMC_MODES = {"attitude": MODE_ATTITUDE, "position": MODE_POSITION}
 
 
@@ -232,7 +233,7 @@ def smc_group(G: np.ndarray, nl: int) -> None:
         smc_prepare(G, l, G_R, G_SCRATCH)
     for l in range(nl):
         smc_law(G, l, G_X, G_R, G_P, G_C, G_U, G_AUX, G_SCRATCH)
-        G[at(G_CFLAGS, l)] = G[at(G_AUX + 7, l)]
+        G[at(G_CFLAGS, l)] = G[at(G_AUX + A_FLAGS, l)]
 
 
 @jit_alloc

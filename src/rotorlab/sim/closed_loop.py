@@ -503,6 +503,6 @@ def observe_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ref_kind: int,
         for l in range(nls[g]):
             reference_step(key, ref_kind, t, G, l, G_RP, G_R)
             phi, theta, psi, dphi, dtheta, dpsi = attitude_state(G, l, G_X, G_P)
-            G[at(G_OBS, l)], G[at(G_OBS + 1, l)], G[at(G_OBS + 2, l)] = phi, theta, psi
-            G[at(G_OBS + 3, l)], G[at(G_OBS + 4, l)] = dphi, dtheta
-            G[at(G_OBS + 5, l)] = dpsi
+            e, r = G_OBS + L.OBS_EULER0, G_OBS + L.OBS_EULER_RATE0
+            G[at(e, l)], G[at(e + 1, l)], G[at(e + 2, l)] = phi, theta, psi
+            G[at(r, l)], G[at(r + 1, l)], G[at(r + 2, l)] = dphi, dtheta, dpsi

@@ -173,8 +173,10 @@ def observation(ga: GroupArrays, t: float, single: bool) -> Observation:
     live = ga.region("live")[:, 0] != 0.0
     return Observation(
         t=t, position=v(x[:, st["position"].slice]), velocity=v(x[:, st["velocity"].slice]),
-        quaternion=v(x[:, st["quaternion"].slice]), euler=v(obs[:, 0:3]),
-        euler_rate=v(obs[:, 3:6]), body_rates=v(x[:, st["body_rates"].slice]),
+        quaternion=v(x[:, st["quaternion"].slice]),
+        euler=v(obs[:, L.OBSERVATION["euler"].slice]),
+        euler_rate=v(obs[:, L.OBSERVATION["euler_rate"].slice]),
+        body_rates=v(x[:, st["body_rates"].slice]),
         rotor_speed=v(x[:, st["rotor_speed"].slice]), tilt=v(x[:, st["tilt"].slice]),
         tilt_rate=v(x[:, st["tilt_rate"].slice]), reference=ref,
         live=live[0] if single else live)

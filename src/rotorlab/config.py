@@ -25,6 +25,7 @@ import typing
 from typing import Any, Mapping
 
 from .errors import ConfigError
+from .validation import real
 
 
 def toml_key(f: dataclasses.Field) -> str:  # type: ignore[type-arg]
@@ -41,15 +42,7 @@ def _is_config(tp: Any) -> bool:
 
 
 def _number(src: str, key: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, numbers.Real):
-        raise ConfigError(src, key, f"must be a number, got {v!r}")
-    try:
-        x = float(v)
-    except OverflowError:
-        raise ConfigError(src, key, "is too large for a 64-bit float") from None
-    if not math.isfinite(x):
-        raise ConfigError(src, key, f"must be finite, got {v!r}")
-    return x
+    return real(src, key, v)
 
 
 def _value(src: str, key: str, tp: Any, v: Any, deg: bool, allow_inf: bool = False) -> Any:

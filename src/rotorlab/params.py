@@ -276,22 +276,8 @@ _PRESET_TOP = ("name", "description", "source", "vehicle", "motor")
 def check_number(src: str, key: str, value: Any, *, positive: bool = False,
                  nonneg: bool = False) -> float:
     """A finite number from a TOML value (positive or non-negative if asked), else a
-    ``ConfigError`` naming ``src`` and ``key``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(src, key, f"must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except OverflowError:  # an integer beyond the range of a double (~1.8e308)
-        raise ConfigError(src, key, f"is too large: an integer of about "
-                          f"{int(value.bit_length() * math.log10(2)) + 1} digits (the largest "
-                          "number is about 1.8e308)") from None
-    if not math.isfinite(v):
-        raise ConfigError(src, key, f"must be finite, got {value!r}")
-    if positive and v <= 0.0:
-        raise ConfigError(src, key, f"must be positive, got {value!r}")
-    if nonneg and v < 0.0:
-        raise ConfigError(src, key, f"must not be negative, got {value!r}")
-    return v
+    ``ConfigError`` naming ``src`` and ``key`` (``validation.real``)."""
+    return V.real(src, key, value, positive=positive, nonneg=nonneg)
 
 
 def _number(src: str, key: str, value: Any, *, positive: bool) -> float:

@@ -60,6 +60,16 @@ class Registry(Generic[S]):
                               f"{', '.join(self._specs)})")
         return self._specs[name]
 
+    def spec_of(self, config: object, key: str | None = None) -> S:
+        """The member whose config class ``config`` is an instance of, else a
+        ``ConfigError`` (``(python)``, ``key`` or the kind) listing the known ones."""
+        for s in self._specs.values():
+            if type(config) is getattr(s, "config", None):
+                return s
+        raise ConfigError("(python)", key or self.kind, f"{type(config).__name__} is not the "
+                          f"config of a registered {self.kind} (known: "
+                          f"{', '.join(self._specs)})")
+
     def code(self, name: str) -> int:
         """The member's index in registration order (how the kernels select it)."""
         return list(self._specs).index(name)

@@ -48,7 +48,12 @@ def real(source: str, key: str, value: Any, *, positive: bool = False,
     """
     if not is_number(value):
         raise ConfigError(source, key, f"must be a number, got {show(value)}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the range of a double (~1.8e308)
+        raise ConfigError(source, key, f"is too large: an integer of about "
+                          f"{int(int(value).bit_length() * math.log10(2)) + 1} digits (the "
+                          "largest number is about 1.8e308)") from None
     if not math.isfinite(v):
         raise ConfigError(source, key, f"must be finite, got {show(value)}")
     if positive and v <= 0.0:

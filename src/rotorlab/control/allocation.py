@@ -88,9 +88,21 @@ def _tilt_rotor(fx: float, fy: float, fz: float, mx: float, my: float, mz: float
           + G[at(j + 9, l)] * mx + G[at(j + 10, l)] * my + G[at(j + 11, l)] * mz)
     n = math.sqrt(math.sqrt(nl * nl + nv * nv))
     ang = atan2(nl, nv)
+    return clip_command(G, l, u, i, n, ang, nmax, amax)
+
+
+@jit_inline
+def clip_command(G: np.ndarray, l: int, u: int, i: int, n: float, ang: float, nmax: float,
+                 amax: float) -> int:
+    """Rotor ``i``'s speed ``n`` clipped to ``[0, nmax]`` (rad/s) and tilt ``ang`` to
+    ``[-amax, amax]`` (rad), written to the command rows from ``u`` of lane ``l``; returns
+    the flags of what was clipped."""
     flags = 0
     if n > nmax:
         n = nmax
+        flags |= FLAG_ROTOR_LIMIT
+    elif n < 0.0:
+        n = 0.0
         flags |= FLAG_ROTOR_LIMIT
     if ang > amax:
         ang = amax

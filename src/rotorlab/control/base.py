@@ -89,13 +89,9 @@ def register_controller(spec: ControllerSpec) -> ControllerSpec:
     return CONTROLLERS.register(spec)
 
 
-def spec_of(config: Any) -> ControllerSpec:
+def spec_of(config: Any) -> Any:
     """The controller plug-in whose config class ``config`` is an instance of."""
-    for s in CONTROLLERS:
-        if type(config) is s.config:
-            return s
-    raise ConfigError("(python)", "controller", f"{type(config).__name__} is not the config "
-                      f"of a registered controller (known: {', '.join(CONTROLLERS.names())})")
+    return CONTROLLERS.spec_of(config, "controller")
 
 
 def new_vector(P: np.ndarray) -> np.ndarray:

@@ -25,8 +25,8 @@ from .. import layout as L
 from .._jit import jit_inline
 from ..group import G_AUX, G_C, G_CFLAGS, G_CIN, G_U, at
 
-from .allocation import (FLAG_NAMES, FLAG_ROTOR_LIMIT, FLAG_TILT_LIMIT, allocation_pinv,
-                         mixer_inverse, rotor_commands, tilt_commands)
+from .allocation import (FLAG_NAMES, allocation_pinv, clip_command, mixer_inverse,
+                         rotor_commands, tilt_commands)
 from .base import ControllerSpec, new_vector, register_controller
 
 INPUTS = ("actuators", "wrench")
@@ -77,22 +77,8 @@ def _actuators(G: np.ndarray, l: int) -> int:
     nmax, amax = G[at(G_C + L.CM_NMAX, l)], G[at(G_C + L.CM_TILT_MAX, l)]
     flags = 0
     for i in range(L.NROTORS):
-        n = G[at(G_CIN + L.CMD_ROTOR0 + i, l)]
-        a = G[at(G_CIN + L.CMD_TILT0 + i, l)]
-        if n > nmax:
-            n = nmax
-            flags |= FLAG_ROTOR_LIMIT
-        elif n < 0.0:
-            n = 0.0
-            flags |= FLAG_ROTOR_LIMIT
-        if a > amax:
-            a = amax
-            flags |= FLAG_TILT_LIMIT
-        elif a < -amax:
-            a = -amax
-            flags |= FLAG_TILT_LIMIT
-        G[at(G_U + L.CMD_ROTOR0 + i, l)] = n
-        G[at(G_U + L.CMD_TILT0 + i, l)] = a
+        flags |= clip_command(G, l, G_U, i, G[at(G_CIN + L.CMD_ROTOR0 + i, l)],
+                              G[at(G_CIN + L.CMD_TILT0 + i, l)], nmax, amax)
     return flags
 
 

@@ -82,14 +82,9 @@ def own_slots(name: str) -> L.Layout:
     return lay
 
 
-def spec_of(config: Any) -> DisturbanceSpec:
+def spec_of(config: Any) -> Any:
     """The disturbance plug-in whose config class ``config`` is an instance of."""
-    for s in DISTURBANCES:
-        if type(config) is s.config:
-            return s
-    raise ConfigError("(python)", "disturbances", f"{type(config).__name__} is not the "
-                      "config of a registered disturbance (known: "
-                      f"{', '.join(DISTURBANCES.names())})")
+    return DISTURBANCES.spec_of(config, "disturbances")
 
 
 def pack_disturbances(configs: Any, source: str = "(python)") -> np.ndarray:

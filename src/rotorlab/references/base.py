@@ -93,11 +93,6 @@ def register_reference(spec: ReferenceSpec) -> ReferenceSpec:
     return REFERENCES.register(spec)
 
 
-def spec_of(config: Any) -> ReferenceSpec:
+def spec_of(config: Any) -> Any:
     """The reference plug-in whose config class ``config`` is an instance of."""
-    for s in REFERENCES:
-        if type(config) is s.config:
-            return s
-    raise ConfigError("(python)", "reference", f"{type(config).__name__} is not the config "
-                      f"of a registered reference (known: {', '.join(REFERENCES.names())})")
-
+    return REFERENCES.spec_of(config, "reference")

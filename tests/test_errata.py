@@ -23,6 +23,7 @@ from rotorlab.models import dynamics
 from rotorlab.references import NRP, REF_SETPOINT
 from rotorlab.sim import closed_loop as CL
 from rotorlab.sim.integrate import integrate_open_loop
+from rotorlab.sim.simulate import make_limits
 
 RNG_SEED = 1234
 
@@ -805,7 +806,7 @@ def _lqr_stabilize(att):
     rx, ru = np.zeros((cap, L.NX)), np.zeros((cap, L.NU))
     rr, ra = np.zeros((cap, L.NR)), np.zeros((cap, L.NAUX))
     summary = np.zeros(CL.NSUM)
-    limits = np.array([math.cos(math.radians(80.0)), 0.0, 1.0])   # summary every step
+    limits = make_limits(math.cos(math.radians(80.0)), False, 1)   # summary every step
     status, _, _ = CL.run_closed_loop(x, P, CL.CTRL_LQR, C, REF_SETPOINT, Rp, dt, n, 1, rec,
                                       limits, rx, ru, rr, ra, summary)
     return status, x

@@ -23,6 +23,7 @@ from rotorlab.params import ModelOptions, load_preset, pack
 from rotorlab.references import REF_SETPOINT, NRP
 from rotorlab.sim import closed_loop as CL
 from rotorlab.sim.integrate import rk4_step as rl_rk4_step
+from rotorlab.sim.simulate import make_limits
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "numpy_baseline.py"
 _spec = importlib.util.spec_from_file_location("numpy_baseline", _PATH)
@@ -253,7 +254,7 @@ def _rl_closed_loop(X0, P, kind, C, pos_ref, att_ref, dt, n_steps, flip_cos, ove
     summ = np.zeros((B, CL.NSUM))
     status = np.zeros(B, dtype=np.int64)
     steps = np.zeros(B, dtype=np.int64)
-    limits = np.array([flip_cos, float(overspeed), 1.0])   # summary at every step
+    limits = make_limits(flip_cos, overspeed, 1)   # summary at every step, no other limit
     for b in range(B):
         Rp = np.zeros(NRP)
         Rp[0:3] = pos_ref[b] if np.ndim(pos_ref) == 2 else pos_ref

@@ -286,6 +286,12 @@ LIMITS = Layout("limits")
 LIM_FLIP_COS = LIMITS.add("flip_cos", doc="cosine of the flip limit")
 LIM_OVERSPEED_FAILS = LIMITS.add("overspeed_fails", doc="1: a clipped rotor command fails")
 LIM_SUMMARY_EVERY = LIMITS.add("summary_every", doc="plant steps between summary samples")
+LIM_POS_ERR_SQ = LIMITS.add("position_error_max_sq", unit="m^2",
+                            doc="square of limits.max_position_error_m (inf: no limit)")
+LIM_SPEED_SQ = LIMITS.add("speed_max_sq", unit="m^2/s^2",
+                          doc="square of limits.max_speed_m_s (inf: no limit)")
+LIM_GROUND_Z = LIMITS.add("ground_z", unit="m",
+                          doc="world NED z of the ground plane (inf: no ground)")
 NLIM = LIMITS.size
 
 # --- groups of vehicles in the compiled kernels -----------------------------------------

@@ -10,6 +10,7 @@ raises a one-line ``ConfigError`` naming the class (or, from a file, the file) a
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,7 +24,7 @@ from ..errors import ConfigError
 from ..params import ModelOptions, VehicleParams, pack
 from ..references.base import ReferenceSpec
 from ..references.base import spec_of as reference_spec
-from ..validation import choice, real, vector
+from ..validation import choice, is_number, real, vector
 
 
 @dataclass(frozen=True)
@@ -90,15 +91,63 @@ class Limits:
         flip: largest tilt of body z from world z before the run fails, rad (``flip_deg``).
         rotor_saturation: ``"clip"`` (a rotor command above the limit is clipped) or
             ``"fail"`` (it ends the run with status ``rotor_overspeed``).
+        max_position_error_m: largest distance from the reference's position before the run
+            fails with status ``diverged``, m (``inf``: no limit). Default (``None``):
+            ``Scenario.max_position_error``, ``max(50 m, 10 x (the distance from the initial
+            position to the reference's base position + the reference's radius, if it has
+            one))``: generous enough for any run that tracks, small enough that a lost
+            vehicle is caught within seconds rather than reported ``ok`` kilometres away.
+        max_speed_m_s: largest speed before the run fails with status ``diverged``, m/s
+            (``inf``: no limit; default ``None``: ``DEFAULT_MAX_SPEED``, 100 m/s, beyond any
+            multirotor's flight envelope).
+        ground_z_m: the ground plane, world NED z, m: a vehicle with ``z > ground_z_m`` is
+            below it and the run ends with status ``crashed`` (default ``None``: no ground;
+            the papers' scenarios fly without one).
     """
 
     flip: float = field(default=math.radians(120.0), metadata={"deg": True})
     rotor_saturation: str = field(default="clip", metadata={"doc": "clip or fail"})
+    max_position_error_m: float | None = field(
+        default=None, metadata={"unit": "m", "allow_inf": True,
+                                "doc": "default max(50, 10 x initial distance to the "
+                                       "reference (+ its radius)); inf: no limit"})
+    max_speed_m_s: float | None = field(
+        default=None, metadata={"unit": "m/s", "allow_inf": True,
+                                "doc": "default 100 m/s; inf: no limit"})
+    ground_z_m: float | None = field(
+        default=None, metadata={"unit": "m", "doc": "world NED z of the ground; default "
+                                                    "none"})
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "flip", real("Limits", "flip", self.flip,
                                                     positive=True))
         choice("Limits", "rotor_saturation", self.rotor_saturation, ("clip", "fail"))
+        for k in ("max_position_error_m", "max_speed_m_s"):
+            v = getattr(self, k)
+            if v is not None:
+                if is_number(v) and float(v) == math.inf:
+                    v = math.inf
+                else:
+                    v = real("Limits", k, v, positive=True)
+                object.__setattr__(self, k, v)
+        if self.ground_z_m is not None:
+            object.__setattr__(self, "ground_z_m", real("Limits", "ground_z_m",
+                                                        self.ground_z_m))
+
+
+DEFAULT_MAX_SPEED = 100.0
+"""m/s: the speed limit of a run whose ``limits.max_speed_m_s`` is not given."""
+DEFAULT_POSITION_ERROR_FLOOR = 50.0
+"""m: the smallest default position error limit (``Limits.max_position_error_m``)."""
+DEFAULT_POSITION_ERROR_FACTOR = 10.0
+"""The default position error limit's multiple of the initial distance to the reference."""
+
+
+def default_position_error(distance: float) -> float:
+    """The default ``limits.max_position_error_m`` of a run whose vehicle starts
+    ``distance`` m from its reference (its base position, plus its radius if it moves)."""
+    lim = max(DEFAULT_POSITION_ERROR_FLOOR, DEFAULT_POSITION_ERROR_FACTOR * distance)
+    return min(lim, sys.float_info.max)    # finite: a reference 1e308 away still has one
 
 
 @dataclass(frozen=True)
@@ -318,6 +367,34 @@ class Scenario:
     def flip_limit(self) -> float:
         """Largest tilt of body z from world z before the run fails, rad."""
         return self.limits.flip
+
+    @property
+    def reference_extent(self) -> float:
+        """How far the reference moves from its base position, m: its ``radius`` if it has
+        one (a circle, a helix), else 0."""
+        r = getattr(self.reference, "radius", 0.0)
+        return abs(float(r)) if is_number(r) else 0.0
+
+    @property
+    def max_position_error(self) -> float:
+        """Largest position error before the run fails as ``diverged``, m
+        (``limits.max_position_error_m``, default ``default_position_error``)."""
+        if self.limits.max_position_error_m is not None:
+            return self.limits.max_position_error_m
+        d = math.dist(self.initial.position, self.reference.position)
+        return default_position_error(d + self.reference_extent)
+
+    @property
+    def max_speed(self) -> float:
+        """Largest speed before the run fails as ``diverged``, m/s."""
+        s = self.limits.max_speed_m_s
+        return DEFAULT_MAX_SPEED if s is None else s
+
+    @property
+    def ground_z(self) -> float:
+        """World NED z of the ground plane, m (``inf``: no ground)."""
+        g = self.limits.ground_z_m
+        return math.inf if g is None else g
 
     @property
     def overspeed_fails(self) -> bool:

@@ -134,7 +134,7 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
         C = np.stack([sc.controller_vector(p) for p in P])
     else:
         C = np.tile(sc.controller_vector(P0), (n, 1))
-    limits = limits_vector(sc)
+    limits = limits_vector(sc, X, R)
     every = (sample_every or sc.sample_every) if record == "full" else 0
     return PreparedBatch(X, P, CONTROLLERS.code(sc.controller_kind), C,
                          REFERENCES.code(sc.reference_kind), R, sc.dt, sc.n_steps,

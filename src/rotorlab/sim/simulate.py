@@ -20,9 +20,10 @@ import numpy as np
 from .. import layout as L
 from ..control.base import CONTROLLERS
 from ..control.external import External
-from ..layout import LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM, NSUM
+from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
+                      LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM)
 from ..references.base import REFERENCES
-from ..scenarios.objects import Scenario
+from ..scenarios.objects import Scenario, default_position_error
 from .closed_loop import check_batch_arrays, new_group, run_group
 from .dispatch import call_keyed, kernel_key
 from .external import fly_external, load_entry_point
@@ -42,15 +43,48 @@ def _progress_bar(total: int) -> Callable[[int], None]:
     return show
 
 
-def limits_vector(sc: Scenario) -> np.ndarray:
-    """The closed loop's limits vector (``layout.LIMITS``) of a scenario. Summary values
-    are sampled at the recording period, on a controller update."""
+def _square_limit(v: float) -> float:
+    # the kernel compares squares: a finite limit's square is kept finite (at most the
+    # largest double), so that an error whose square overflows to inf still exceeds it
+    return v * v if v == math.inf else min(v * v, sys.float_info.max)
+
+
+def make_limits(flip_cos: float, overspeed_fails: bool, summary_every: int, *,
+                max_position_error: float = math.inf, max_speed: float = math.inf,
+                ground_z: float = math.inf) -> np.ndarray:
+    """A limits vector (``layout.LIMITS``) from its values: the cosine of the flip limit,
+    whether a clipped rotor command fails, plant steps between summary samples, the largest
+    position error (m) and speed (m/s) and the ground plane's world NED z (m) (``inf``: no
+    such limit)."""
     limits = np.zeros(NLIM)
-    limits[LIM_FLIP_COS] = math.cos(sc.flip_limit)
-    limits[LIM_OVERSPEED_FAILS] = float(sc.overspeed_fails)
-    every = sc.sample_every
-    limits[LIM_SUMMARY_EVERY] = every + (-every) % sc.control_every
+    limits[LIM_FLIP_COS] = flip_cos
+    limits[LIM_OVERSPEED_FAILS] = float(overspeed_fails)
+    limits[LIM_SUMMARY_EVERY] = summary_every
+    limits[LIM_POS_ERR_SQ] = _square_limit(max_position_error)
+    limits[LIM_SPEED_SQ] = _square_limit(max_speed)
+    limits[LIM_GROUND_Z] = ground_z
     return limits
+
+
+def limits_vector(sc: Scenario, X0: np.ndarray | None = None,
+                  Rp: np.ndarray | None = None) -> np.ndarray:
+    """The closed loop's limits vector (``layout.LIMITS``) of a scenario. Summary values
+    are sampled at the recording period, on a controller update.
+
+    The default position error limit (``Scenario.max_position_error``) is taken over a
+    batch's initial states ``X0`` and reference vectors ``Rp`` when given (the farthest
+    vehicle from its reference sets it), so that a batch of spread targets is not failed by
+    the limit of the scenario's own target."""
+    every = sc.sample_every
+    pos_err = sc.max_position_error
+    if sc.limits.max_position_error_m is None and X0 is not None and Rp is not None and len(
+            X0):
+        d = X0[:, L.PX:L.PX + 3] - Rp[:, L.RP_POS0:L.RP_POS0 + 3]
+        far = float(np.max(np.hypot.reduce(d, axis=1)))
+        pos_err = max(pos_err, default_position_error(far + sc.reference_extent))
+    return make_limits(math.cos(sc.flip_limit), sc.overspeed_fails,
+                       every + (-every) % sc.control_every, max_position_error=pos_err,
+                       max_speed=sc.max_speed, ground_z=sc.ground_z)
 
 
 def is_callable_controller(controller: Any) -> bool:

@@ -34,7 +34,8 @@ from ..frames import euler_quat_components
 from ..group import (G_AUX, G_C, G_CACHE, G_CFLAGS, G_CHK, G_CIN, G_CS, G_DP, G_DS, G_EXT,
                      G_K1, G_K2, G_K3, G_K4, G_LIVE, G_OBS, G_P, G_R, G_ROWS, G_RP, G_STATUS,
                      G_SUM, G_T, G_TRIG, G_U, G_W, G_X, at, load_rows, store_rows)
-from ..layout import (LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM, NSUM,
+from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
+                      LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM,
                       S_ATT_MAX, S_ATT_SQ, S_FLAGS, S_POS_MAX, S_POS_SQ, S_ROTOR_MAX,
                       S_SAMPLES, S_TILT_MAX)
 from ..models.dynamics import attitude_state
@@ -50,6 +51,8 @@ CTRL_OPEN_LOOP, CTRL_SMC, CTRL_LQR = (CONTROLLER_KINDS["open_loop"], CONTROLLER_
 REFERENCE_KINDS = {name: REFERENCES.code(name) for name in REFERENCES.names()}
 
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
+STATUS_DIVERGED, STATUS_CRASHED = 4, 5
+"""Kernel status codes (``results.Status`` by ``results._STATUS_CODES``)."""
 
 W = L.LANES
 
@@ -130,9 +133,23 @@ def summary_sample(x: np.ndarray, r: np.ndarray, summary: np.ndarray) -> None:
 
 
 @jit_inline
-def _check(G: np.ndarray, nl: int, flip_cos: float) -> None:
-    # status code of each lane's state into row G_CHK; loops over the lanes innermost and
-    # no early exit, so that they vectorise
+def _check(G: np.ndarray, nl: int, flip_cos: float, pos_err_sq: float, speed_sq: float,
+           ground_z: float) -> None:
+    """Status code of each lane's state into row ``G_CHK`` (``STATUS_*``), after a plant
+    step: ``NONFINITE`` (any state non-finite), else ``ROTOR_OVERSPEED`` (a rotor above its
+    maximum speed), else ``CRASHED`` (below the ground plane, ``z > ground_z``), else
+    ``FLIP`` (body z tilted past the flip limit, cosine ``flip_cos``), else ``DIVERGED``
+    (squared position error above ``pos_err_sq`` or squared speed above ``speed_sq``),
+    else ``OK``. A limit of ``inf`` never fails; NaN fails as ``NONFINITE`` (every
+    comparison with it is false).
+
+    The position error is measured against the reference in rows ``G_R``, which hold the
+    reference of the last controller update (the command's): between updates, a moving
+    reference is compared where it was then, at most one controller period old, which a
+    limit of tens of metres does not notice.
+
+    The loops run over the lanes innermost and every lane computes every test (selects,
+    no early exit), so that they vectorise."""
     for l in range(nl):
         G[at(G_CHK, l)] = 0.0
     for i in range(L.NX):
@@ -146,7 +163,15 @@ def _check(G: np.ndarray, nl: int, flip_cos: float) -> None:
                 | (G[at(G_X + L.ROTOR0 + 3, l)] > nmax))
         qx, qy = G[at(G_X + L.QX, l)], G[at(G_X + L.QY, l)]
         r33 = 1.0 - 2.0 * (qx * qx + qy * qy)   # cosine of the tilt of body z from world z
-        code = STATUS_FLIP if r33 < flip_cos else STATUS_OK
+        ex = G[at(G_X + L.PX, l)] - G[at(G_R + L.R_POS0, l)]
+        ey = G[at(G_X + L.PY, l)] - G[at(G_R + L.R_POS0 + 1, l)]
+        ez = G[at(G_X + L.PZ, l)] - G[at(G_R + L.R_POS0 + 2, l)]
+        vx, vy, vz = G[at(G_X + L.VX, l)], G[at(G_X + L.VY, l)], G[at(G_X + L.VZ, l)]
+        lost = ((ex * ex + ey * ey + ez * ez > pos_err_sq)
+                | (vx * vx + vy * vy + vz * vz > speed_sq))
+        code = STATUS_DIVERGED if lost else STATUS_OK
+        code = STATUS_FLIP if r33 < flip_cos else code
+        code = STATUS_CRASHED if G[at(G_X + L.PZ, l)] > ground_z else code
         code = STATUS_OVERSPEED if over else code
         G[at(G_CHK, l)] = STATUS_NONFINITE if G[at(G_CHK, l)] != 0.0 else code
 
@@ -208,6 +233,8 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)
     flip_cos = limits[LIM_FLIP_COS]
     overspeed_fails = limits[LIM_OVERSPEED_FAILS] != 0.0
+    pos_err_sq, speed_sq = limits[LIM_POS_ERR_SQ], limits[LIM_SPEED_SQ]
+    ground_z = limits[LIM_GROUND_Z]
     frozen, small = group_flags(G, nl, G_P)
     live = 0
     for l in range(nl):
@@ -258,7 +285,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
         rk4_group(G, nl, dt, G_X, G_U, G_P, G_EXT, G_K1, G_K2, G_K3, G_K4, G_T, G_TRIG, G_W,
                   frozen, small)
         k += 1
-        _check(G, nl, flip_cos)
+        _check(G, nl, flip_cos, pos_err_sq, speed_sq, ground_z)
         for l in range(nl):
             if G[at(G_CHK, l)] != STATUS_OK and G[at(G_LIVE, l)] != 0.0:
                 b = b0 + l

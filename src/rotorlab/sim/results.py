@@ -37,6 +37,14 @@ class Status(enum.Enum):
                        "ask less of the controller, or set limits.rotor_saturation = \"clip\"")
     FLIP = ("the vehicle tilted past limits.flip_deg (it flipped over); check the gains and "
             "the initial attitude")
+    DIVERGED = ("the position error exceeded limits.max_position_error_m (or the speed "
+                "exceeded limits.max_speed_m_s): the controller lost the vehicle; check the "
+                "gains and the actuator limits (a tilt or rotor limit the controller was not "
+                "designed for), try a closer reference, or raise the limit if the run is "
+                "meant to fly that far")
+    CRASHED = ("the vehicle went below the ground plane limits.ground_z_m (world NED: z "
+               "greater than ground_z_m); check the initial state, the thrust and the "
+               "reference's height, or lower the ground (a larger ground_z_m)")
 
     @property
     def label(self) -> str:
@@ -44,7 +52,9 @@ class Status(enum.Enum):
         return self.name.lower()
 
 
-_STATUS_CODES = {0: Status.OK, 1: Status.NONFINITE, 2: Status.ROTOR_OVERSPEED, 3: Status.FLIP}
+_STATUS_CODES = {0: Status.OK, 1: Status.NONFINITE, 2: Status.ROTOR_OVERSPEED, 3: Status.FLIP,
+                 4: Status.DIVERGED, 5: Status.CRASHED}
+"""The enum of each kernel status code (``closed_loop.STATUS_*``)."""
 
 class _AuxNames:
     """Names of each registered controller's diagnostics columns, by its TOML type name

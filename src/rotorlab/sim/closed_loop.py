@@ -258,6 +258,9 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
                 for i in range(L.NU):
                     if not math.isfinite(G[at(G_U + i, l)]):
                         code = STATUS_NONFINITE
+                for i in range(L.NAUX):     # the diagnostics too (lyapunov_V, ...)
+                    if not math.isfinite(G[at(G_AUX + i, l)]):
+                        code = STATUS_NONFINITE
                 G[at(G_STATUS, l)] = code
                 failing = failing or (code != STATUS_OK and G[at(G_LIVE, l)] != 0.0)
                 s = G_SUM + S_FLAGS

@@ -177,6 +177,22 @@ def _check(G: np.ndarray, nl: int, flip_cos: float, pos_err_sq: float, speed_sq:
 
 
 @jit_inline
+def _check_command(G: np.ndarray, nl: int) -> None:
+    """Row ``G_CHK`` of each lane: 0 when its command and its controller's diagnostics
+    (``G_AUX``: ``lyapunov_V``, ...) are all finite, else NaN, after a controller update
+    (``x * 0`` is 0 for a finite ``x`` and NaN for inf or NaN; the loops run over the lanes
+    innermost, with no branch, so that they vectorise)."""
+    for l in range(nl):
+        G[at(G_CHK, l)] = 0.0
+    for i in range(L.NU):
+        for l in range(nl):
+            G[at(G_CHK, l)] += G[at(G_U + i, l)] * 0.0
+    for i in range(L.NAUX):
+        for l in range(nl):
+            G[at(G_CHK, l)] += G[at(G_AUX + i, l)] * 0.0
+
+
+@jit_inline
 def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.ndarray,
             rec_r: np.ndarray, rec_aux: np.ndarray) -> None:
     for i in range(L.NX):
@@ -250,17 +266,14 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
         failing = False
         if do_ctrl:
             control_step(key, ctrl_kind, G, nl)
+            _check_command(G, nl)
             for l in range(nl):
                 code = STATUS_OK
                 fl = int(G[at(G_CFLAGS, l)])
                 if overspeed_fails and (fl & FLAG_ROTOR_LIMIT):
                     code = STATUS_OVERSPEED
-                for i in range(L.NU):
-                    if not math.isfinite(G[at(G_U + i, l)]):
-                        code = STATUS_NONFINITE
-                for i in range(L.NAUX):     # the diagnostics too (lyapunov_V, ...)
-                    if not math.isfinite(G[at(G_AUX + i, l)]):
-                        code = STATUS_NONFINITE
+                if G[at(G_CHK, l)] != 0.0:
+                    code = STATUS_NONFINITE
                 G[at(G_STATUS, l)] = code
                 failing = failing or (code != STATUS_OK and G[at(G_LIVE, l)] != 0.0)
                 s = G_SUM + S_FLAGS

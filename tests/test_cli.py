@@ -389,11 +389,11 @@ def test_bad_user_preset_file_exits_2_naming_the_preset_file_and_key(capsys, tmp
     ("vehicle_overrides.arm_length=-0.1", "arm_length"),
     ("vehicle_overrides.layout=\"hexa\"", "vehicle_overrides.layout"),
 ])
-def test_bad_vehicle_override_exits_2_naming_scenario_and_key(capsys, tmp_path, setting, key):
+def test_bad_vehicle_override_exits_2_naming_the_set_option_and_override_key(capsys, tmp_path, setting, key):
     rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", setting,
                       "--out", str(tmp_path), "--no-plots")
     assert rc == 2
-    assert_one_line_error(err, "tilt-stabilize.toml", "vehicle_overrides", key)
+    assert_one_line_error(err, "--set: vehicle_overrides.", key)
 
 
 @pytest.mark.parametrize("argv, named", [
@@ -402,9 +402,9 @@ def test_bad_vehicle_override_exits_2_naming_scenario_and_key(capsys, tmp_path, 
     (["run", "tilt-stabilize", "--set", "foo.bar=1"], ["tilt-stabilize.toml", "foo"]),
     (["run", "tilt-stabilize", "--set", "controller.gain=1"], ["controller.gain"]),
     (["run", "tilt-stabilize", "--set", "no_equals_sign"], ["--set", "no_equals_sign"]),
-    (["run", "tilt-stabilize", "--duration", "1.0005"], ["tilt-stabilize.toml", "duration"]),
+    (["run", "tilt-stabilize", "--duration", "1.0005"], ["--duration: duration", "multiple"]),
     (["run", "tilt-stabilize", "--dt", "0.003"], ["tilt-stabilize.toml", "multiple of dt"]),
-    (["run", "tilt-stabilize", "--dt", "-0.001"], ["tilt-stabilize.toml", "dt"]),
+    (["run", "tilt-stabilize", "--dt", "-0.001"], ["--dt: dt"]),
     (["params", "no-such-preset"], ["no-such-preset", "vehicle"]),
     (["design", "no-such-scenario"], ["no-such-scenario"]),
     (["frobnicate"], ["frobnicate"]),

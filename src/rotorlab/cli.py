@@ -48,6 +48,22 @@ def _checking_input() -> Iterator[None]:
         _say(f"warning: {w.category.__name__}: {w.message}")
 
 
+@contextlib.contextmanager
+def _held_warnings() -> Iterator[None]:
+    """Around the simulation and the writing of its files: a warning is written as one
+    line (``rotorlab: warning: ...``) at the end, once per text, never as Python's two
+    lines with a file name and the source line."""
+    with warnings.catch_warnings(record=True) as held:
+        warnings.simplefilter("always")
+        yield
+    seen = set()
+    for w in held:
+        text = f"warning: {w.category.__name__}: {w.message}"
+        if text not in seen:
+            seen.add(text)
+            _say(text)
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from .scenarios.scenario import builtin_names, load_raw
 
@@ -112,14 +128,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
         out = args.out if args.out is not None else default_out(sc.name)
         formats = check_formats(args.formats)
         check_out_dir(out)  # before the simulation, so that no long run is lost
-    t0 = time.perf_counter()
-    res = simulate(sc)
-    wall = time.perf_counter() - t0
-    res.write(out, plots=not args.no_plots, formats=formats)
-    print_summary(compute_metrics(res))
+    with _held_warnings():  # nothing of numpy's or matplotlib's reaches stderr raw
+        t0 = time.perf_counter()
+        res = simulate(sc)
+        wall = time.perf_counter() - t0
+        res.write(out, plots=not args.no_plots, formats=formats)
+        metrics = compute_metrics(res)
+    print_summary(metrics)
     print(f"  simulated {res.steps} steps in {wall:.3f} s; files in {out}/")
     if not res.ok:
-        sys.stderr.write(f"rotorlab: simulation failed {res.message}\n")
+        _say(f"simulation failed {metrics['message']}")
         return EXIT_SIM_FAILED
     return EXIT_OK
 

@@ -49,7 +49,9 @@ def step_metrics(t: np.ndarray, y: np.ndarray, ref: np.ndarray, band: float,
         step = -e[0]
         if abs(step) < 1e-9:
             continue
-        outside = np.nonzero(np.abs(e) > band * abs(step))[0]
+        # Python floats: a huge band overflows to inf (everything inside) without numpy's
+        # RuntimeWarning on stderr
+        outside = np.nonzero(np.abs(e) > float(band) * abs(float(step)))[0]
         if len(outside) == 0:
             settle: float | None = 0.0
         elif outside[-1] == len(e) - 1:
@@ -63,6 +65,30 @@ def step_metrics(t: np.ndarray, y: np.ndarray, ref: np.ndarray, band: float,
     return out
 
 
+def failure_message(result: Any) -> str:
+    """``result.message``, with advice that fits the scenario. An over-speed with
+    ``limits.rotor_saturation = "clip"`` is not a command above the limit (those are
+    clipped) but a rotor *spinning* above it: started there (``initial.rotor_speed``, or the
+    hover speed of a vehicle too heavy for its ``rotor_speed_max``) or carried past it by
+    its rotor model. The status text's advice to set "clip" would send the user in a circle."""
+    sc = result.scenario
+    if result.status.label != "rotor_overspeed" or sc.limits.rotor_saturation != "clip":
+        return str(result.message)
+    head = str(result.message).split(": ", 1)[0]  # "at t = ... s"
+    v = sc.vehicle
+    nmax = v.rotor_speed_max
+    start = sc.initial.rotor_speed
+    n0 = v.hover_rotor_speed if start == "hover" else float(start)
+    if n0 > nmax * (1.0 + 1e-6):
+        why = (f"it started at {n0:.4g} rad/s (initial.rotor_speed = {start!r}); lower "
+               f"that or raise rotor_speed_max")
+    else:
+        why = (f"the {sc.model.rotor_model} rotor model carried it there; raise the limit "
+               f"or ask less of the controller")
+    return (f"{head}: a rotor spun faster than rotor_speed_max = {nmax:.4g} rad/s, although "
+            f"rotor_saturation = \"clip\" clips its commands: {why}")
+
+
 def compute_metrics(result: Any) -> dict[str, Any]:
     """``metrics.json`` of a :class:`~rotorlab.sim.simulate.SimResult`."""
     sc = result.scenario
@@ -72,7 +98,7 @@ def compute_metrics(result: Any) -> dict[str, Any]:
     refs = result.r[:, [L.R_POS0, L.R_POS0 + 1, L.R_POS0 + 2, L.R_ATT0, L.R_ATT0 + 1,
                         L.R_ATT0 + 2]]
     moving = sc.tracking_start is not None
-    m: dict[str, Any] = {"status": result.status.label, "message": result.message,
+    m: dict[str, Any] = {"status": result.status.label, "message": failure_message(result),
                          "scenario": sc.name, "duration_s": sc.duration,
                          "simulated_s": float(t[-1]) if len(t) else 0.0,
                          "steps": int(result.steps)}

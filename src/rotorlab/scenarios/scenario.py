@@ -132,17 +132,37 @@ def load_scenario(name_or_path: str, sets: list[str] | tuple[str, ...] = (),
     """Load a built-in scenario by name or a user's file by path, apply ``--set`` items
     (``"KEY=VALUE"``) and the duration/dt shortcuts, and validate everything."""
     raw, src = load_raw(name_or_path)
+    given: dict[str, str] = {}  # dotted key -> the command-line source that set it
     for item in sets:
         k, v = parse_set(item)
         if k == "base":
             raise ConfigError("--set", "base", "inheritance cannot be set from the command "
                               "line: write `base = ...` in a scenario file")
         _set_path(raw, k, v, "--set")
-    if duration is not None:
-        raw["duration"] = duration
-    if dt is not None:
-        raw["dt"] = dt
-    return resolve(raw, src)
+        given[k] = "--set"
+    for k, v in (("duration", duration), ("dt", dt)):
+        if v is not None:
+            raw[k] = v
+            given[k] = f"--{k}"
+    try:
+        return resolve(raw, src)
+    except ConfigError as e:
+        if e.source in (src, f"{src} (vehicle_overrides)"):
+            blame = _given_source(e.key, given)
+            if blame is not None:
+                raise ConfigError(blame, e.key, e.problem) from None
+        raise
+
+
+def _given_source(key: str, given: Mapping[str, str]) -> str | None:
+    """The command-line source of the value a problem at ``key`` is about: the option that
+    set ``key`` itself, a table holding it (``--set controller={...}``) or an entry of it
+    (``controller.q_position[2]``); the latest option wins, as it did when applied."""
+    found = None
+    for k, source in given.items():
+        if key == k or key.startswith((k + ".", k + "[")):
+            found = source
+    return found
 
 
 # ----------------------------------------------------------------------------- validation
@@ -179,7 +199,16 @@ def _vehicle(raw: Mapping[str, Any], src: str) -> tuple[VehicleParams, str]:
         if not isinstance(data.get("vehicle"), dict):
             raise ConfigError(psrc, "vehicle", "must be a table")
         data["vehicle"].update(over)
-    return vehicle_from_dict(data, psrc if not over else f"{src} (vehicle_overrides)"), name
+    if not over:
+        return vehicle_from_dict(data, psrc), name
+    try:
+        return vehicle_from_dict(data, f"{src} (vehicle_overrides)"), name
+    except ConfigError as e:
+        # a value the overrides gave is named as the key that gave it
+        field = e.key[len("vehicle."):] if e.key.startswith("vehicle.") else ""
+        if field.split("[", 1)[0] in over:
+            raise ConfigError(src, "vehicle_overrides." + field, e.problem) from None
+        raise
 
 
 def _typed(raw: Mapping[str, Any], src: str, key: str, registry: Any,

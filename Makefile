@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test results bench clean
+.PHONY: demo test fuzz results bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,12 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
 	$(PY) -m pytest
+
+# the CLI fuzz test at 20,000 examples (the suite runs 1,000 with CI set, 200 without);
+# ROTORLAB_FUZZ_LOG=FILE records each example's exit code and first stderr line
+ROTORLAB_FUZZ_EXAMPLES ?= 20000
+fuzz: $(VENV)/.installed-test
+	ROTORLAB_FUZZ_EXAMPLES=$(ROTORLAB_FUZZ_EXAMPLES) $(PY) -m pytest -q -p no:cacheprovider tests/test_fuzz.py
 
 results: $(VENV)/.installed
 	$(PY) -m rotorlab.analysis.results --markdown

@@ -85,7 +85,7 @@ def failure_message(result: Any) -> str:
     else:
         why = (f"the {sc.model.rotor_model} rotor model carried it there; raise the limit "
                f"or ask less of the controller")
-    return (f"{head}: a rotor spun faster than rotor_speed_max = {nmax:.4g} rad/s, although "
+    return (f"{head}: a rotor spun above rotor_speed_max = {nmax:.4g} rad/s though "
             f"rotor_saturation = \"clip\" clips its commands: {why}")
 
 

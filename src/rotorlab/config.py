@@ -140,7 +140,15 @@ def degrees_exact(rad: float) -> float:
         c = round(d, digits)
         if math.radians(c) == rad:
             return c
-    return d
+    # degrees() and radians() each round: the value that reads back may be a few ulps
+    # from d (2.977147881628022 deg, read and written, was 2.9771478816280226)
+    lo = hi = d
+    for _ in range(8):
+        lo, hi = math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)
+        for c in (lo, hi):
+            if math.radians(c) == rad:
+                return c
+    return d  # no float in degrees reads back to rad exactly
 
 
 def to_table(obj: Any) -> dict[str, Any]:

@@ -248,6 +248,24 @@ CASES: dict[str, Case] = {
     "memory-limit-env-not-a-number": lambda t, m: (
         _env(m, "lots", ["run", "tilt-stabilize", "--duration", "1"]),
         ["ROTORLAB_MAX_MEMORY_GB", "'lots'"]),
+    # the value's source is blamed: the option that gave it, not the built-in file
+    "duration-blames-the-option": lambda t, m: (
+        ["run", "tilt-stabilize", "--duration", "1.0005"],
+        ["rotorlab: --duration: duration: ", "multiple"]),
+    "dt-blames-the-option": lambda t, m: (
+        ["run", "tilt-stabilize", "--dt", "-0.001"], ["rotorlab: --dt: dt: "]),
+    "set-blames-the-option": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "controller.q_position=[1,1,1,1,1,nan]"],
+        ["rotorlab: --set: controller.q_position[5]: ", "finite"]),
+    "set-table-blames-the-option": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "initial={ position = [1, 2] }"],
+        ["rotorlab: --set: initial.position: "]),
+    "set-override-named-as-override": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "vehicle_overrides.mass=0"],
+        ["rotorlab: --set: vehicle_overrides.mass: ", "positive"]),
+    "file-override-named-as-override": lambda t, m: (
+        ["run", scenario_file(t, "[vehicle_overrides]\nizz = -1.0\n")],
+        ["rotorlab: ", "scen.toml: vehicle_overrides.izz: "]),
 }
 
 
@@ -519,3 +537,46 @@ def test_the_default_out_folder_is_a_plain_name_under_out(capsys, tmp_path, monk
         ["_.._up_here"]
     assert not (tmp_path.parent / "up\nhere").exists()
     assert cli.default_out("tilt-stabilize") == os.path.join("out", "tilt-stabilize")
+
+
+# ----------------------------------------------------------------------------- found by fuzzing
+
+
+def test_a_huge_settle_band_warns_nothing(capsys, tmp_path, warnings_to_stderr):
+    """``metrics.settle_band = 1e308`` overflowed in numpy (a RuntimeWarning and its source
+    line on stderr of a successful run)."""
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", "metrics.settle_band=1e308",
+                      "--duration", "0.05", "--out", str(tmp_path / "o"), "--no-plots")
+    assert rc == 0 and err == "", err
+
+
+def test_a_warning_during_the_run_is_one_line(capsys, tmp_path, monkeypatch,
+                                              warnings_to_stderr):
+    from rotorlab.analysis import metrics
+
+    real = metrics.compute_metrics
+
+    def noisy(*a, **k):
+        warnings.warn("odd\nnumbers", RuntimeWarning)
+        return real(*a, **k)
+    monkeypatch.setattr(metrics, "compute_metrics", noisy)
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--duration", "0.01", "--out",
+                      str(tmp_path / "o"), "--no-plots")
+    assert rc == 0
+    assert err == "rotorlab: warning: RuntimeWarning: odd\\nnumbers\n"
+
+
+def test_over_speed_under_clip_does_not_advise_clip(capsys, tmp_path):
+    """With clipped commands a rotor over the limit started there (first-order rotors at
+    the hover speed of a vehicle whose rotor_speed_max is 1): the advice names the
+    initial speed, not \"set clip\" (already set)."""
+    out = tmp_path / "o"
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--set", 'model.rotor_model="first_order"',
+                      "--set", "vehicle_overrides.rotor_speed_max=1", "--duration", "0.05",
+                      "--out", str(out), "--no-plots")
+    assert rc == 3
+    assert_one_line(err, "simulation failed", "initial.rotor_speed", "rotor_speed_max = 1 ")
+    assert "or set limits.rotor_saturation" not in err
+    import json
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "rotor_overspeed" and "initial.rotor_speed" in m["message"]

@@ -113,3 +113,16 @@ def test_scenario_toml_repeats_a_run_with_any_valid_overrides(capsys, ex):
         rc, _, err = _twice(capsys, tmp, name, argv)
     assume(rc != 2)  # a combination the scenario's own checks refuse (rare)
     assert rc in (0, 3), err
+
+
+def test_an_angle_that_no_rounding_reads_back_is_written_exactly(capsys, tmp_path):
+    """Found by the property above: 2.977147881628022 deg was written as
+    2.9771478816280226, one ulp off in radians; the re-run's theta_ref differed."""
+    from rotorlab.config import degrees_exact
+
+    rad = math.radians(2.977147881628022)
+    assert math.radians(degrees_exact(rad)) == rad
+    rc, _, err = _twice(capsys, str(tmp_path), "tilt-circle",
+                        ["--set=reference.attitude_deg=[10.0, 2.977147881628022, 0.0]",
+                         "--duration=0.005"])
+    assert rc == 0, err

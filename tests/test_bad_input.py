@@ -260,6 +260,12 @@ CASES: dict[str, Case] = {
     "set-table-blames-the-option": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "initial={ position = [1, 2] }"],
         ["rotorlab: --set: initial.position: "]),
+    "steps-blame-the-option-not-the-name": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", 'name="lqr"', "--dt", "1e-9", "--duration", "1"],
+        ["rotorlab: --duration: duration: ", "plant steps"]),
+    "steps-blame-the-file-not-the-name": lambda t, m: (
+        ["run", scenario_file(t, "duration = 1e7\n")],
+        ["scen.toml: output.sample_period: ", "GB"]),
     "set-override-named-as-override": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "vehicle_overrides.mass=0"],
         ["rotorlab: --set: vehicle_overrides.mass: ", "positive"]),

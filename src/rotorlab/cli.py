@@ -64,6 +64,17 @@ def _held_warnings() -> Iterator[None]:
             _say(text)
 
 
+def _resource_source(args: argparse.Namespace) -> str:
+    """Whom to blame for a run too long or too large: the last command-line option that set
+    the duration, the step or the sampling, else the scenario as the user named it."""
+    given = [("--set", k.split("=", 1)[0].strip()) for k in (args.set or [])]
+    given += [("--dt", "dt")] * (args.dt is not None)
+    given += [("--duration", "duration")] * (args.duration is not None)
+    timing = ("duration", "dt", "output.sample_period", "output", "control_rate")
+    blamed = [opt for opt, key in given if key in timing]
+    return blamed[-1] if blamed else args.scenario
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from .scenarios.scenario import builtin_names, load_raw
 
@@ -124,7 +135,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     with _checking_input():
         sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
-        check_resources(sc, force=args.force)
+        try:
+            check_resources(sc, force=args.force)
+        except ConfigError as e:  # its source is the scenario's name, which may be anything
+            if e.source != sc.name:
+                raise
+            raise ConfigError(_resource_source(args), e.key, e.problem) from None
         out = args.out if args.out is not None else default_out(sc.name)
         formats = check_formats(args.formats)
         check_out_dir(out)  # before the simulation, so that no long run is lost

@@ -48,6 +48,33 @@ def _checking_input() -> Iterator[None]:
         _say(f"warning: {w.category.__name__}: {w.message}")
 
 
+@contextlib.contextmanager
+def _held_warnings() -> Iterator[None]:
+    """Around the simulation and the writing of its files: a warning is written as one
+    line (``rotorlab: warning: ...``) at the end, once per text, never as Python's two
+    lines with a file name and the source line."""
+    with warnings.catch_warnings(record=True) as held:
+        warnings.simplefilter("always")
+        yield
+    seen = set()
+    for w in held:
+        text = f"warning: {w.category.__name__}: {w.message}"
+        if text not in seen:
+            seen.add(text)
+            _say(text)
+
+
+def _resource_source(args: argparse.Namespace) -> str:
+    """Whom to blame for a run too long or too large: the last command-line option that set
+    the duration, the step or the sampling, else the scenario as the user named it."""
+    given = [("--set", k.split("=", 1)[0].strip()) for k in (args.set or [])]
+    given += [("--dt", "dt")] * (args.dt is not None)
+    given += [("--duration", "duration")] * (args.duration is not None)
+    timing = ("duration", "dt", "output.sample_period", "output", "control_rate")
+    blamed = [opt for opt, key in given if key in timing]
+    return blamed[-1] if blamed else args.scenario
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from .scenarios.scenario import builtin_names, load_raw
 
@@ -108,18 +135,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     with _checking_input():
         sc = load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
-        check_resources(sc, force=args.force)
+        try:
+            check_resources(sc, force=args.force)
+        except ConfigError as e:  # its source is the scenario's name, which may be anything
+            if e.source != sc.name:
+                raise
+            raise ConfigError(_resource_source(args), e.key, e.problem) from None
         out = args.out if args.out is not None else default_out(sc.name)
         formats = check_formats(args.formats)
         check_out_dir(out)  # before the simulation, so that no long run is lost
-    t0 = time.perf_counter()
-    res = simulate(sc)
-    wall = time.perf_counter() - t0
-    res.write(out, plots=not args.no_plots, formats=formats)
-    print_summary(compute_metrics(res))
+    with _held_warnings():  # nothing of numpy's or matplotlib's reaches stderr raw
+        t0 = time.perf_counter()
+        res = simulate(sc)
+        wall = time.perf_counter() - t0
+        res.write(out, plots=not args.no_plots, formats=formats)
+        metrics = compute_metrics(res)
+    print_summary(metrics)
     print(f"  simulated {res.steps} steps in {wall:.3f} s; files in {out}/")
     if not res.ok:
-        sys.stderr.write(f"rotorlab: simulation failed {res.message}\n")
+        _say(f"simulation failed {metrics['message']}")
         return EXIT_SIM_FAILED
     return EXIT_OK
 

@@ -26,6 +26,10 @@ import numba  # noqa: E402
 if numba.config.USING_SVML:         # numba was imported before rotorlab: switch SVML off
     numba.config.USING_SVML = False
     llvmlite.binding.set_option("rotorlab", "-vector-library=none")
+# numba re-reads its settings from the environment at a compile when a NUMBA_ variable has
+# changed since it last read them, as the switch above has if numba was imported first: read
+# them now, so that it does not later drop the CACHE_DIR set below
+numba.core.config.reload_config()
 
 
 def _source_hash() -> str:

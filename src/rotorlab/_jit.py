@@ -1,18 +1,68 @@
-"""The project's one compiler setting: every kernel is compiled by numba with an on-disk
-cache, so the compile cost is paid once per machine and version, not once per process.
+"""The project's one compiler setting, and where the compiled kernels are kept.
 
-numba invalidates a cached kernel only when the kernel's own file changes, not when a
-function it calls from another file does. So the cache lives in a folder named after a hash
-of all of rotorlab's sources (``$XDG_CACHE_HOME/rotorlab/numba-<hash>``, default
-``~/.cache``): any change to any source gives a fresh cache, and a stale kernel is never
-loaded. A ``NUMBA_CACHE_DIR`` set by the user is respected.
+Every kernel is compiled by numba with an on-disk cache, so the compile cost (about a
+minute) is paid once per machine and kernel source, not once per process.
+
+The cache key
+-------------
+numba on its own invalidates a cached kernel only when the kernel's own file changes, not
+when a function it calls from another file (inlined into it by LLVM) or a constant it reads
+from another module does. So rotorlab keeps its kernels in a folder named after a key of
+every source they can depend on, ``$XDG_CACHE_HOME/rotorlab/numba-<key>`` (default
+``~/.cache``; ``$NUMBA_CACHE_DIR/rotorlab-<key>`` when ``NUMBA_CACHE_DIR`` is set): a
+change to any of that code gives a fresh folder, and a stale kernel is never loaded.
+
+What the key covers (``KERNEL_MODULES``): the *kernel modules*, every module of the package
+that imports ``numba``, this module or one of its decorators (they define or generate
+compiled code: the plant, the integrator, the closed loop, every controller, reference and
+disturbance plug-in, ``sim.dispatch``, which generates the plug-in dispatch at compile
+time, and this module), and, transitively, every package module that one of them imports
+outside a function body. Those are imported before any kernel compiles and bind the
+globals that kernels read as compile-time constants (``layout``'s offsets, ``group``'s
+rows, the registries, the plug-ins' configs). Importing a submodule also runs its parent
+packages' ``__init__``, so those are in too, except the package's top-level
+``__init__``, which only gathers the public names. A module enters the key as its syntax
+tree without its bare string statements (docstrings), dumped without positions
+(``ast.parse``, ``ast.dump``): comments, docstrings, blank lines and formatting do not
+change the key; any other edit does, even one that could not change a kernel.
+
+What it leaves out: the modules that no kernel module imports (``cli``, ``analysis``,
+``bench``, ``sim.simulate``, ``sim.batch``, ``sim.external``, the scenario reader, ...) and
+imports inside function bodies. They cannot change compiled code: a kernel reads its
+arguments and the globals of its module, which the kernel modules' own import binds; the
+code left out hands kernels data at run time, as arguments. This rests on two rules the
+package keeps: no module rebinds another module's globals, and no kernel module calls,
+while it is being imported, a function that imports a module outside the key. Plug-ins
+registered from outside the package are in the kernel key string instead (``sim.dispatch``:
+their names and a hash of their file), which is part of every main kernel's signature.
+
+Computing the key reads and hashes every source file (2 to 7 ms here); parsing them all
+takes 0.3 to 0.6 s, so what the key needs of each file is remembered by the hash of its
+bytes (and of this file) in ``source-digests.json`` beside the cache folders, and only an
+edited file is parsed again. Old versions' folders are never deleted.
+
+numba's own check of each file
+------------------------------
+numba also stamps each kernel's cache index with its source file (numba 0.68: a hash of
+the file's bytes; older versions: its modification time and size) and names the index file
+after the kernel's first line number, so an edited docstring or comment still recompiles
+the kernels of that file that Python calls: measured, a docstring edit in
+``sim/closed_loop.py`` cost a 20 s run (13 s CPU) that recompiled the closed loop (its
+callees' caches still loaded), and so did undoing the edit; one in ``models/dynamics.py``
+cost nothing (a 2.0 s run: no kernel of that file is called from Python in a run, and the
+closed loop's cached code already contains them).
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import json
 import os
+import sys
+import tempfile
 from pathlib import Path
+from typing import Any
 
 import llvmlite.binding
 
@@ -31,25 +81,230 @@ if numba.config.USING_SVML:         # numba was imported before rotorlab: switch
 # them now, so that it does not later drop the CACHE_DIR set below
 numba.core.config.reload_config()
 
+PACKAGE = Path(__file__).resolve().parent
+"""The package folder whose sources key the cache."""
 
-def _source_hash() -> str:
-    h = hashlib.sha256()
-    root = Path(__file__).parent
+KEY_VERSION = 1
+"""Bumped when what the key covers or how it is computed changes."""
+
+_SELF = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
+
+# --- the key -----------------------------------------------------------------------------
+
+
+def _is_doc(stmt: ast.stmt) -> bool:
+    return (isinstance(stmt, ast.Expr) and isinstance(stmt.value, ast.Constant)
+            and isinstance(stmt.value.value, str))
+
+
+def _normalise(tree: ast.Module) -> str:
+    # drops every bare string statement (docstrings) from ``tree``, in place
+    for node in ast.walk(tree):
+        for field in ("body", "orelse", "finalbody"):
+            stmts = getattr(node, field, None)
+            if isinstance(stmts, list) and any(isinstance(s, ast.stmt) and _is_doc(s)
+                                               for s in stmts):
+                setattr(node, field, [s for s in stmts if not _is_doc(s)])
+    return ast.dump(tree)
+
+
+def normalised_source(source: str | bytes) -> str:
+    """``source`` as the key sees it: its syntax tree without docstrings (every bare string
+    statement), dumped without positions, so blind to comments and formatting."""
+    return _normalise(ast.parse(source))
+
+
+def _module_level(node: ast.AST) -> list[ast.AST]:
+    # the import statements that run when the module is imported: everywhere but inside
+    # function bodies (class bodies, if/try/with blocks run)
+    found: list[ast.AST] = []
+    for child in ast.iter_child_nodes(node):
+        if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            continue
+        if isinstance(child, (ast.Import, ast.ImportFrom)):
+            found.append(child)
+        else:
+            found.extend(_module_level(child))
+    return found
+
+
+def _absolute(module: str | None, level: int, name: str, is_package: bool) -> str:
+    # the absolute name of "from <level dots><module> import ..." in module ``name``
+    if level == 0:
+        return module or ""
+    parts = name.split(".") if is_package else name.split(".")[:-1]
+    if level > 1:
+        parts = parts[:len(parts) - (level - 1)]
+    return ".".join(parts + ([module] if module else []))
+
+
+_NOT_COMPILING = {"cache_dir", "cache_root", "KEY", "KERNEL_MODULES"}
+"""Names of this module that compile nothing: importing only these does not make a module a
+kernel module."""
+
+
+def module_facts(source: bytes, name: str, is_package: bool) -> dict[str, Any]:
+    """What the key needs of module ``name``: ``digest`` (of its normalised source),
+    ``imports`` (``[module, [names]]`` of each import outside function bodies; no names for
+    ``import module``) and ``kernel`` (whether it imports, anywhere, ``numba``, ``_jit`` or
+    one of its decorators). A file that does not parse counts as a kernel module, by the
+    hash of its bytes."""
+    try:
+        tree = ast.parse(source)
+    except (SyntaxError, ValueError):
+        return {"digest": "bytes:" + hashlib.sha256(source).hexdigest(), "imports": [],
+                "kernel": True}
+    jit = name.split(".")[0] + "._jit"
+    kernel = False
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            mods = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = _absolute(node.module, node.level, name, is_package)
+            mods = [f"{base}.{a.name}" for a in node.names]
+            if base == jit and not {a.name for a in node.names} <= _NOT_COMPILING:
+                mods.append(jit)
+            elif base != jit:
+                mods.append(base)
+        else:
+            continue
+        kernel = kernel or any(m == "numba" or m.startswith("numba.") or m == jit
+                               for m in mods)
+    imports: list[list[Any]] = []
+    for node in _module_level(tree):
+        if isinstance(node, ast.Import):
+            imports.extend([a.name, []] for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            imports.append([_absolute(node.module, node.level, name, is_package),
+                            [a.name for a in node.names]])
+    digest = hashlib.sha256(_normalise(tree).encode()).hexdigest()
+    return {"digest": digest, "imports": imports, "kernel": kernel}
+
+
+def _modules(root: Path) -> dict[str, Path]:
+    # module name -> file, for every .py file of the package at ``root``
+    out = {}
     for p in sorted(root.rglob("*.py")):
-        h.update(str(p.relative_to(root)).encode())
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
+        if p.name.startswith(".") or not p.is_file():
+            continue            # editors' lock files and the like
+        parts = p.relative_to(root).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join((root.name,) + parts)] = p
+    return out
+
+
+def _memo_path() -> Path:
+    return cache_root() / "source-digests.json"
+
+
+def _load_memo(path: Path | None) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        data = json.loads(path.read_text())
+        return data if isinstance(data, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+def _write_json(path: Path, data: Any) -> None:
+    # atomically (other processes may read or write it at the same time); best effort
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def _all_facts(root: Path, memo_path: Path | None) -> tuple[dict[str, Path],
+                                                            dict[str, dict[str, Any]]]:
+    files = _modules(root)
+    memo = _load_memo(memo_path)
+    facts, fresh = {}, {}
+    # facts depend on the bytes, the module's name, and the code that extracts them
+    tag = f"{_SELF}|{sys.version_info[0]}.{sys.version_info[1]}|"
+    for name, path in files.items():
+        source = path.read_bytes()
+        h = hashlib.sha256(tag.encode() + name.encode() + b"|" + source).hexdigest()[:32]
+        f = memo.get(h)
+        if not (isinstance(f, dict) and {"digest", "imports", "kernel"} <= f.keys()):
+            f = module_facts(source, name, path.name == "__init__.py")
+            fresh[h] = f
+        facts[name] = f
+        memo.pop(h, None)
+        memo[h] = f              # most recently used last
+    if fresh and memo_path is not None:
+        _write_json(memo_path, dict(list(memo.items())[-1000:]))
+    return files, facts
+
+
+def _closure(top: str, files: dict[str, Path], facts: dict[str, dict[str, Any]]) -> list[str]:
+    def with_parents(m: str) -> list[str]:
+        # m and the parent packages whose __init__ importing m runs (not the top one)
+        parts = m.split(".")
+        return [".".join(parts[:i]) for i in range(2, len(parts) + 1)] or [m]
+
+    todo = [p for m, f in facts.items() if f["kernel"] for p in with_parents(m)]
+    seen: set[str] = set()
+    while todo:
+        m = todo.pop()
+        if m in seen or m not in files:
+            continue
+        seen.add(m)
+        for base, names in facts[m]["imports"]:
+            if base != top and not base.startswith(top + "."):
+                continue
+            deps = [f"{base}.{n}" for n in names if f"{base}.{n}" in files]
+            if len(deps) < len(names) or not names:
+                deps.append(base)          # a name bound in ``base`` itself
+            todo.extend(p for d in deps for p in with_parents(d))
+    return sorted(seen)
+
+
+def kernel_sources(root: Path = PACKAGE,
+                   memo_path: Path | None = None) -> tuple[str, dict[str, Path]]:
+    """``(key, modules)`` of the package at ``root``: the cache key, a hash of the
+    normalised sources of its kernel modules, and those modules' files by module name (see
+    the module's docstring). ``memo_path``: where parsed facts are remembered (``None``:
+    parse every file)."""
+    files, facts = _all_facts(root, memo_path)
+    modules = _closure(root.name, files, facts)
+    h = hashlib.sha256(f"rotorlab-kernels-{KEY_VERSION}\n".encode())
+    for m in modules:
+        h.update(f"{m} {facts[m]['digest']}\n".encode())
+    return h.hexdigest()[:16], {m: files[m] for m in modules}
+
+
+# --- where the kernels are cached --------------------------------------------------------
+
+
+def cache_root() -> Path:
+    """The folder that holds every version's kernel folder: ``$NUMBA_CACHE_DIR`` if set,
+    else ``$XDG_CACHE_HOME/rotorlab`` (default ``~/.cache/rotorlab``)."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "rotorlab"
+
+
+KEY, KERNEL_MODULES = kernel_sources(memo_path=_memo_path())
+"""The cache key of this version's kernel sources, and the files it covers by module name
+(``kernel_sources``)."""
 
 
 def cache_dir() -> str:
     """Where this version's compiled kernels are cached."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return os.environ["NUMBA_CACHE_DIR"]
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "rotorlab", f"numba-{_source_hash()}")
+    prefix = "rotorlab-" if os.environ.get("NUMBA_CACHE_DIR") else "numba-"
+    return str(cache_root() / f"{prefix}{KEY}")
 
 
 numba.config.CACHE_DIR = cache_dir()
+
+# --- the decorators ----------------------------------------------------------------------
 
 jit = numba.njit(cache=True, nogil=True, error_model="numpy", _nrt=False)
 """Decorator for scalar kernels: no parallelism, no fast-math (results are bit-for-bit the
@@ -81,4 +336,3 @@ jit_inline = jit
 jit_alloc = numba.njit(cache=True, nogil=True, error_model="numpy")
 """``jit`` with the numba runtime, for kernels that allocate arrays; keep them out of the
 per-step path."""
-

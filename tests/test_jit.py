@@ -1,0 +1,167 @@
+"""The compile cache's key: none of these tests compiles a kernel (a minute)."""
+
+from __future__ import annotations
+
+import shutil
+import textwrap
+from pathlib import Path
+
+from rotorlab import _jit
+
+SRC = Path(_jit.__file__).resolve().parent
+
+
+# --- the key -----------------------------------------------------------------------------
+
+def test_normalised_source_ignores_docstrings_comments_and_layout() -> None:
+    a = '''
+"""Module doc."""
+X = 1  # a comment
+
+def f(x):
+    """Doc."""
+    return x + X
+'''
+    b = '''
+"""Another module doc,
+on two lines."""
+
+
+X = 1
+
+def f(x):   # another comment
+    """Other doc."""
+    "a bare string statement is a no-op too"
+    return (x
+            + X)
+'''
+    assert _jit.normalised_source(a) == _jit.normalised_source(b)
+    assert _jit.normalised_source(a) != _jit.normalised_source(a.replace("X = 1", "X = 2"))
+    assert (_jit.normalised_source(a)
+            != _jit.normalised_source(a.replace("x + X", "X + x")))
+
+
+def _package(tmp_path: Path, files: dict[str, str]) -> Path:
+    root = tmp_path / "pkg"
+    for name, text in files.items():
+        p = root / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(textwrap.dedent(text))
+    return root
+
+
+SYNTHETIC = {
+    "__init__.py": "from . import cli, kernels\n",
+    "_jit.py": "import numba\n",
+    "kernels.py": """
+        from ._jit import numba
+        from . import consts as C
+        from .sub.mod import helper
+        from .plugin import *
+
+        def later():
+            from . import lazy
+        """,
+    "consts.py": "from .deep import N\nM = N + 1\n",
+    "deep.py": "N = 3\n",
+    "sub/__init__.py": "from . import other\n",
+    "sub/mod.py": "def helper(): pass\n",
+    "sub/other.py": "Y = 2\n",
+    "plugin.py": "class Config:\n    import json\n",
+    "lazy.py": "Z = 1\n",
+    "cli.py": "from .kernels import later\n",
+    "unused.py": "W = 0\n",
+}
+
+
+def test_kernel_modules_follow_module_level_imports(tmp_path: Path) -> None:
+    root = _package(tmp_path, SYNTHETIC)
+    _, modules = _jit.kernel_sources(root)
+    # the kernel modules, what they import outside functions, and the parent package
+    # __init__ that importing sub.mod runs (and what it imports); not the top __init__,
+    # not lazy imports, not the modules that only use the kernels
+    assert sorted(modules) == ["pkg._jit", "pkg.consts", "pkg.deep", "pkg.kernels",
+                               "pkg.plugin", "pkg.sub", "pkg.sub.mod", "pkg.sub.other"]
+
+
+def test_key_of_a_synthetic_package(tmp_path: Path) -> None:
+    root = _package(tmp_path, SYNTHETIC)
+    key, _ = _jit.kernel_sources(root)
+
+    def key_after(name: str, text: str) -> str:
+        old = (root / name).read_text()
+        (root / name).write_text(textwrap.dedent(text))
+        try:
+            return _jit.kernel_sources(root)[0]
+        finally:
+            (root / name).write_text(old)
+
+    assert key_after("deep.py", "N = 3  # the same\n") == key
+    assert key_after("deep.py", "N = 4\n") != key                  # a constant's source
+    assert key_after("cli.py", "X = 1\n") == key                   # no kernel reads it
+    assert key_after("lazy.py", "Z = 2\n") == key                  # imported in a function
+    assert key_after("unused.py", "import numba\n") != key         # now a kernel module
+    assert key_after("kernels.py", SYNTHETIC["kernels.py"] + "\nimport pkg.unused\n") != key
+
+
+def _copy(tmp_path: Path) -> Path:
+    root = tmp_path / "rotorlab"
+    shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
+    return root
+
+
+def _edit(path: Path, old: str, new: str) -> None:
+    text = path.read_text()
+    assert old in text, (path, old)
+    path.write_text(text.replace(old, new, 1))
+
+
+def test_key_of_the_package(tmp_path: Path) -> None:
+    # on a copy of rotorlab's own sources: the key follows the kernels' code only
+    root = _copy(tmp_path)
+    memo = tmp_path / "memo.json"
+    key, modules = _jit.kernel_sources(root, memo)
+    assert key == _jit.KEY and sorted(modules) == sorted(_jit.KERNEL_MODULES)
+    for needed in ("_jit", "layout", "group", "sim.closed_loop", "sim.dispatch",
+                   "sim.integrate", "models.dynamics", "control.lqr", "control.smc",
+                   "references.circle", "disturbances.wrench", "registry"):
+        assert f"rotorlab.{needed}" in modules
+    for left_out in ("cli", "bench", "analysis.output", "analysis.plots", "sim.simulate",
+                     "sim.batch"):
+        assert f"rotorlab.{left_out}" not in modules
+
+    def key_now() -> str:
+        return _jit.kernel_sources(root, memo)[0]
+
+    cl = root / "sim" / "closed_loop.py"
+    _edit(cl, '"""The compiled closed loop:', '"""The compiled closed loop\n(reworded):')
+    _edit(cl, "    numba.literally(key)\n", "    numba.literally(key)  # a comment\n\n")
+    _edit(root / "cli.py", "EXIT_OK, EXIT_BAD_INPUT", "_X = 1\nEXIT_OK, EXIT_BAD_INPUT")
+    _edit(root / "analysis" / "output.py", "\n\n", "\n\n_Y = 2\n\n")
+    assert key_now() == key
+    for path, old, new in (
+            (root / "layout.py", "LANES = 64", "LANES = 32"),
+            (root / "group.py", 'GROUP.add("live",', 'GROUP.add("alive",'),
+            (root / "models" / "dynamics.py", "import numpy as np",
+             "import numpy as np\n_Z = 0"),
+            (root / "sim" / "dispatch.py", "        seq(t, G, nl)",
+             "        seq(t, G, nl)\n        pass"),
+            (cl, "STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3",
+             "STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 3, 2")):
+        old_text = path.read_text()
+        _edit(path, old, new)
+        assert key_now() != key, path
+        path.write_text(old_text)
+    assert key_now() == key
+    # the memo gives what parsing everything again gives
+    assert _jit.kernel_sources(root)[0] == key
+
+
+def test_the_memo_is_used_and_survives_garbage(tmp_path: Path) -> None:
+    root = _package(tmp_path, SYNTHETIC)
+    memo = tmp_path / "memo.json"
+    key, _ = _jit.kernel_sources(root, memo)
+    assert memo.is_file()
+    assert _jit.kernel_sources(root, memo)[0] == key
+    memo.write_text("not json")
+    assert _jit.kernel_sources(root, memo)[0] == key

@@ -1,4 +1,5 @@
-"""The compile cache's key: none of these tests compiles a kernel (a minute)."""
+"""The compile cache's key and numba's cache locator for the kernel modules: none of these
+tests compiles a kernel (a minute)."""
 
 from __future__ import annotations
 
@@ -165,3 +166,42 @@ def test_the_memo_is_used_and_survives_garbage(tmp_path: Path) -> None:
     assert _jit.kernel_sources(root, memo)[0] == key
     memo.write_text("not json")
     assert _jit.kernel_sources(root, memo)[0] == key
+
+
+def test_code_fingerprint_ignores_lines_and_docstring() -> None:
+    ns: dict[str, object] = {}
+    exec(compile("def f(x):\n    return x + 1.5\n", "a.py", "exec"), ns)
+    f1 = ns["f"]
+    exec(compile('\n\n\ndef f(x):\n    """doc"""\n    return (x +\n 1.5)\n', "a.py",
+                 "exec"), ns)
+    f2 = ns["f"]
+    exec(compile("def f(x):\n    return x + 2.5\n", "a.py", "exec"), ns)
+    f3 = ns["f"]
+    exec(compile("def f(y):\n    return y + 1.5\n", "a.py", "exec"), ns)
+    f4 = ns["f"]
+    fp = _jit.code_fingerprint
+    assert fp(f1) == fp(f2)  # type: ignore[arg-type]
+    assert len({fp(f1), fp(f3), fp(f4)}) == 3  # type: ignore[arg-type]
+
+
+# --- numba's cache locator for the kernel modules ----------------------------------------
+
+def test_kernels_use_the_key_locator() -> None:
+    from rotorlab.group import at
+    from rotorlab.sim.closed_loop import run_group
+
+    for kernel in (at, run_group):
+        locator = kernel._cache._impl.locator
+        assert isinstance(locator, _jit._KernelLocator)
+        assert locator.get_source_stamp() == _jit.KEY
+        assert Path(locator.get_cache_path()).is_relative_to(_jit.cache_dir())
+        # named without its line number: a docstring edit above it does not rename it
+        assert locator.get_disambiguator() == _jit.code_fingerprint(kernel.py_func)
+
+
+def _outside(py_func):  # type: ignore[no-untyped-def]
+    return py_func
+
+
+def test_locator_leaves_other_code_alone() -> None:
+    assert _jit._KernelLocator.from_function(_outside, __file__) is None

@@ -45,12 +45,22 @@ numba's own check of each file
 ------------------------------
 numba also stamps each kernel's cache index with its source file (numba 0.68: a hash of
 the file's bytes; older versions: its modification time and size) and names the index file
-after the kernel's first line number, so an edited docstring or comment still recompiles
-the kernels of that file that Python calls: measured, a docstring edit in
-``sim/closed_loop.py`` cost a 20 s run (13 s CPU) that recompiled the closed loop (its
-callees' caches still loaded), and so did undoing the edit; one in ``models/dynamics.py``
-cost nothing (a 2.0 s run: no kernel of that file is called from Python in a run, and the
-closed loop's cached code already contains them).
+after the kernel's first line number. Left alone, that undoes the point for the files whose
+kernels Python calls: measured with the key above and numba's own locator, a docstring
+edit in ``sim/closed_loop.py`` cost a 20 s run (13 s CPU) that recompiled the closed loop
+(its callees' caches still loaded), and so did undoing the edit; one in
+``models/dynamics.py`` cost nothing (a 2.0 s run: no kernel of that file is called from
+Python in a run, and the closed loop's cached code already contains them). So for the
+kernel modules rotorlab gives numba its own cache locator (``_KernelLocator``): the stamp is
+the key itself (the check the folder name makes, which also keeps a ``NUMBA_CACHE_DIR``
+shared between versions safe), and the files are named after the function and a
+fingerprint of its bytecode, constants and names (``code_fingerprint``: no line numbers, no
+docstring); numba's index still keys each entry by signature, CPU and the function's
+bytecode. With it both edits above leave a run warm (1.9 s). Neither the folder nor the file
+names depend on where the sources live, so two checkouts with the same kernel sources share
+their compiled kernels. Tracebacks from compiled code keep the line numbers the kernel was
+compiled with. Should numba's internals not be what the locator expects, numba's own
+locator stays (per-file stamps: still never stale).
 """
 
 from __future__ import annotations
@@ -61,6 +71,7 @@ import json
 import os
 import sys
 import tempfile
+import types as pytypes
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +83,7 @@ import llvmlite.binding
 os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
 
 import numba  # noqa: E402
+import numba.core.caching  # noqa: E402
 
 if numba.config.USING_SVML:         # numba was imported before rotorlab: switch SVML off
     numba.config.USING_SVML = False
@@ -302,7 +314,87 @@ def cache_dir() -> str:
     return str(cache_root() / f"{prefix}{KEY}")
 
 
-numba.config.CACHE_DIR = cache_dir()
+def code_fingerprint(func: pytypes.FunctionType) -> str:
+    """A hash of ``func``'s compiled code without line numbers or docstring: its bytecode,
+    constants (nested code objects by their own fingerprint), names and argument counts."""
+    h = hashlib.sha256()
+
+    def feed(co: pytypes.CodeType, doc: object) -> None:
+        h.update(co.co_code)
+        h.update(repr((co.co_argcount, co.co_posonlyargcount, co.co_kwonlyargcount,
+                       co.co_flags, co.co_names, co.co_varnames, co.co_freevars,
+                       co.co_cellvars)).encode())
+        for i, c in enumerate(co.co_consts):
+            if i == 0 and c is doc:
+                continue        # the docstring's slot (None: no docstring)
+            if isinstance(c, pytypes.CodeType):
+                h.update(b"<code>")
+                feed(c, None)
+            else:
+                h.update(_const_repr(c).encode())
+    feed(func.__code__, func.__doc__)
+    return h.hexdigest()[:12]
+
+
+def _const_repr(c: object) -> str:
+    # a constant's repr, the same in every process (a frozenset's order is not)
+    if isinstance(c, (tuple, frozenset)):
+        items = [_const_repr(x) for x in c]
+        if isinstance(c, frozenset):
+            items.sort()
+        return f"{type(c).__name__}({', '.join(items)})"
+    return f"{type(c).__name__}:{c!r}"
+
+
+_kernel_files: set[Path] = set()
+
+
+class _KernelLocator(numba.core.caching._CacheLocator):
+    """numba's cache locator for the kernel modules: in ``cache_dir()``, stamped with the
+    key, named without line numbers (see the module's docstring)."""
+
+    def __init__(self, py_func: Any, py_file: str) -> None:
+        self._py_file = py_file
+        rel = Path(py_file).resolve().relative_to(PACKAGE)
+        self._cache_path = os.path.join(cache_dir(), *rel.parent.parts)
+        self._fingerprint = code_fingerprint(py_func)
+
+    def get_cache_path(self) -> str:
+        return self._cache_path
+
+    def get_source_stamp(self) -> str:
+        return KEY
+
+    def get_disambiguator(self) -> str:
+        return self._fingerprint
+
+    @classmethod
+    def from_function(cls, py_func: Any, py_file: str) -> _KernelLocator | None:
+        try:
+            if Path(py_file).resolve() not in _kernel_files:
+                return None
+            self = cls(py_func, py_file)
+            self.ensure_cache_path()
+        except (OSError, ValueError, AttributeError):
+            return None      # numba's own locators take over
+        return self
+
+
+def _install_locator() -> bool:
+    impl = getattr(numba.core.caching, "CacheImpl", None)
+    classes = getattr(impl, "_locator_classes", None)
+    if not isinstance(classes, list):
+        return False
+    _kernel_files.update(p.resolve() for p in KERNEL_MODULES.values())
+    if _KernelLocator not in classes:
+        classes.insert(0, _KernelLocator)
+    return True
+
+
+if not _install_locator() or not os.environ.get("NUMBA_CACHE_DIR"):
+    # other numba code (plug-ins outside the package) caches beside rotorlab's kernels, as
+    # before; without the locator this is what keeps rotorlab's kernels apart per key
+    numba.config.CACHE_DIR = cache_dir()
 
 # --- the decorators ----------------------------------------------------------------------
 

@@ -1,11 +1,16 @@
-"""The compile cache's key and numba's cache locator for the kernel modules: none of these
-tests compiles a kernel (a minute)."""
+"""The compile cache's key, numba's cache locator for the kernel modules, and the notice
+that a run compiles: none of these tests compiles rotorlab's kernels (a minute); the ones
+that need numba compile a two-line function."""
 
 from __future__ import annotations
 
 import shutil
 import textwrap
 from pathlib import Path
+from typing import Any, Callable
+
+import numba
+import pytest
 
 from rotorlab import _jit
 
@@ -205,3 +210,86 @@ def _outside(py_func):  # type: ignore[no-untyped-def]
 
 def test_locator_leaves_other_code_alone() -> None:
     assert _jit._KernelLocator.from_function(_outside, __file__) is None
+
+
+# --- the compile notice ------------------------------------------------------------------
+
+def _keyed(key, x):  # type: ignore[no-untyped-def]
+    numba.literally(key)
+    return x + 1
+
+
+Factory = Callable[[], Any]
+
+
+@pytest.fixture
+def fresh_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Factory:
+    """A dispatcher factory caching into an empty folder; the notice not yet shown; the
+    compile times kept in ``tmp_path``."""
+    # (not through NUMBA_CACHE_DIR: numba re-reads its settings when a NUMBA_ variable
+    # changes, and would drop rotorlab's for the rest of the session)
+    monkeypatch.delenv("ROTORLAB_QUIET", raising=False)
+    monkeypatch.setattr(_jit, "cache_root", lambda: tmp_path)
+    monkeypatch.setattr(_jit, "_announced", False)
+    numba.core.config.reload_config()
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path / "numba"))
+
+    def make() -> Any:
+        return numba.njit(cache=True)(_keyed)
+    return make
+
+
+def test_has_compiled_reads_the_process_and_the_disk_cache(fresh_cache: Factory) -> None:
+    f = fresh_cache()
+    assert _jit._has_compiled(f, "k1") is False
+    assert f("k1", 1) == 2
+    assert _jit._has_compiled(f, "k1") is True          # compiled in this process
+    g = fresh_cache()                                   # a new process, as it were
+    assert not g.overloads
+    assert _jit._has_compiled(g, "k1") is True          # in the disk cache
+    assert _jit._has_compiled(g, "k2") is False         # another kernel key
+
+
+def test_notice_once_and_only_when_cold(fresh_cache: Factory,
+                                        capsys: pytest.CaptureFixture[str],
+                                        tmp_path: Path) -> None:
+    f = fresh_cache()
+    run = _jit.compile_notice(f, "cold")
+    err = capsys.readouterr().err
+    assert err.startswith("rotorlab: compiling the simulation kernels")
+    assert err.count("\n") == 1
+    assert "typically" in err                           # nothing measured yet
+    assert run("cold", 1) == 2 and run("cold", 2) == 3
+    assert "_keyed" in _jit._load_memo(tmp_path / "compile-seconds.json")
+    # once per process, whatever compiles next
+    assert _jit.compile_notice(f, "also-cold") is f
+    assert capsys.readouterr().err == ""
+    # warm: nothing, and the kernel itself
+    _jit._announced = False
+    assert _jit.compile_notice(f, "cold") is f          # compiled in this process
+    g = fresh_cache()
+    assert _jit.compile_notice(g, "cold") is g          # in the disk cache
+    assert capsys.readouterr().err == ""
+    # the next cold compile says how long the last one took
+    _jit.compile_notice(fresh_cache(), "new-key")
+    assert "on this machine" in capsys.readouterr().err
+
+
+def test_notice_can_be_silenced(fresh_cache: Factory, capsys: pytest.CaptureFixture[str],
+                                monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("ROTORLAB_QUIET", "1")
+    f = fresh_cache()
+    assert _jit.compile_notice(f, "cold") is f
+    assert capsys.readouterr().err == ""
+
+
+def test_no_notice_for_a_run_that_fails_its_checks(monkeypatch: pytest.MonkeyPatch) -> None:
+    import rotorlab.sim.simulate as S
+    from rotorlab.errors import ConfigError
+    from rotorlab.scenarios.scenario import load_scenario
+
+    calls: list[tuple[Any, ...]] = []
+    monkeypatch.setattr(S, "compile_notice", lambda *a: calls.append(a))
+    with pytest.raises((ConfigError, ValueError)):
+        S.simulate(load_scenario("tilt-stabilize"), duration=-1.0)
+    assert calls == []

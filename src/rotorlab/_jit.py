@@ -1,4 +1,5 @@
-"""The project's one compiler setting, and where the compiled kernels are kept.
+"""The project's one compiler setting, where the compiled kernels are kept, and the notice
+that a run is about to compile them.
 
 Every kernel is compiled by numba with an on-disk cache, so the compile cost (about a
 minute) is paid once per machine and kernel source, not once per process.
@@ -61,6 +62,16 @@ names depend on where the sources live, so two checkouts with the same kernel so
 their compiled kernels. Tracebacks from compiled code keep the line numbers the kernel was
 compiled with. Should numba's internals not be what the locator expects, numba's own
 locator stays (per-file stamps: still never stale).
+
+The compile notice
+------------------
+``compile_notice(kernel, key)`` is called right before Python calls a main kernel
+(``sim.simulate``, ``closed_loop.run_batch``, ``sim.external.fly_external``): when that call
+has to compile (no code compiled for this kernel key in the process, nor in the disk cache
+for this CPU), it prints one line to stderr, once per process, with how long the last
+compile of that kernel took on this machine, and records how long this one takes
+(``compile-seconds.json``). Otherwise, and for a run that fails its checks before its
+kernel is called, it prints nothing. ``ROTORLAB_QUIET=1`` silences it.
 """
 
 from __future__ import annotations
@@ -71,9 +82,10 @@ import json
 import os
 import sys
 import tempfile
+import time
 import types as pytypes
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import llvmlite.binding
 
@@ -150,7 +162,7 @@ def _absolute(module: str | None, level: int, name: str, is_package: bool) -> st
     return ".".join(parts + ([module] if module else []))
 
 
-_NOT_COMPILING = {"cache_dir", "cache_root", "KEY", "KERNEL_MODULES"}
+_NOT_COMPILING = {"compile_notice", "cache_dir", "cache_root", "KEY", "KERNEL_MODULES"}
 """Names of this module that compile nothing: importing only these does not make a module a
 kernel module."""
 
@@ -395,6 +407,70 @@ if not _install_locator() or not os.environ.get("NUMBA_CACHE_DIR"):
     # other numba code (plug-ins outside the package) caches beside rotorlab's kernels, as
     # before; without the locator this is what keeps rotorlab's kernels apart per key
     numba.config.CACHE_DIR = cache_dir()
+
+# --- the compile notice ------------------------------------------------------------------
+
+_announced = False
+
+
+def _compile_times_path() -> Path:
+    return cache_root() / "compile-seconds.json"
+
+
+def _has_compiled(kernel: Any, key: str) -> bool | None:
+    # True: calling ``kernel`` with kernel key ``key`` reuses compiled code (this process's
+    # or the disk cache's); False: it compiles; None: cannot tell
+    try:
+        lit = numba.types.literal(key)
+        if any(lit in sig for sig in kernel.overloads):
+            return True
+        index = kernel._cache._cache_file._load_index()   # {} unless fresh (same stamp)
+        magic = kernel.targetctx.codegen().magic_tuple()
+        return any(lit in k[0] and k[1] == magic for k in index)
+    except Exception:  # noqa: BLE001  (numba internals moved: stay quiet)
+        return None
+
+
+def _about(seconds: float | None) -> str:
+    if seconds is None:
+        return "typically 1 to 2 minutes"
+    if seconds < 90:
+        return f"about {max(5, 5 * round(seconds / 5)):.0f} s on this machine"
+    return f"about {round(seconds / 60):.0f} minutes on this machine"
+
+
+def compile_notice(kernel: Any, key: str, *also: Any) -> Callable[..., Any]:
+    """``kernel`` itself, unless calling it (or a kernel in ``also``, called next to it)
+    with kernel key ``key`` has to compile first: then a line saying so goes to stderr now
+    (once per process; ``ROTORLAB_QUIET=1``: never) and the returned wrapper of ``kernel``
+    records how long the compile took, for the next notice. Call it right before the
+    kernel, after every check of the input."""
+    global _announced
+    if _announced or os.environ.get("ROTORLAB_QUIET", "") not in ("", "0"):
+        return kernel
+    if all(_has_compiled(k, key) is not False for k in (kernel, *also)):
+        return kernel
+    _announced = True
+    name = kernel.py_func.__qualname__
+    last = _load_memo(_compile_times_path()).get(name)
+    last = float(last) if isinstance(last, (int, float)) else None
+    sys.stderr.write(f"rotorlab: compiling the simulation kernels for this version "
+                     f"(once; {_about(last)}) ...\n")
+    sys.stderr.flush()
+    t0 = time.perf_counter()
+    pending = True
+
+    def first_call(*args: Any) -> Any:
+        nonlocal pending
+        out = kernel(*args)
+        if pending:
+            pending = False
+            t = _load_memo(_compile_times_path())
+            t[name] = round(time.perf_counter() - t0, 1)
+            _write_json(_compile_times_path(), t)
+        return out
+    return first_call
+
 
 # --- the decorators ----------------------------------------------------------------------
 

@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from .. import layout as L
-from .._jit import jit, jit_alloc, jit_inline
+from .._jit import compile_notice, jit, jit_alloc, jit_inline
 from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.base import CONTROLLERS
 from ..elementary import atan2
@@ -408,11 +408,13 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
     key = kernel_key()
     n_workers = min(numba.get_num_threads(), (X.shape[0] + W - 1) // W)
     if parallel and n_workers > 1:
-        _run_batch_parallel(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
+        run = compile_notice(_run_batch_parallel, key)
+        run(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
                             ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
                             summary, status, steps, n_rec, n_workers)
     else:
-        _run_batch_serial(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps, ctrl_every,
+        run = compile_notice(_run_batch_serial, key)
+        run(X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps, ctrl_every,
                           rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary, status,
                           steps, n_rec)
 

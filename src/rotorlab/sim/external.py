@@ -29,6 +29,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import layout as L
+from .._jit import compile_notice
 from ..control.base import CONTROLLERS
 from ..errors import ConfigError
 from ..group import GROUP, G_CIN, G_ROWS, W
@@ -224,13 +225,14 @@ def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
     n_rec[:] = 0
     summary[:] = 0.0
     k = 0
+    advance = compile_notice(advance_groups, key, observe_groups)
     while k < n_steps:
         t = k * dt
         observe_groups(ga.Gs, ga.nls, key, ref_kind, t)
         cmd = controller(t, observation(ga, t, single))
         ga.put(G_CIN, command_rows(cmd, ga.n, single))
         k1 = min(k + ctrl_every, n_steps)
-        advance_groups(ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1, k1 == n_steps,
+        advance(ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1, k1 == n_steps,
                        ctrl_every, rec_every, limits, X, *rec, summary, status, steps, n_rec)
         k = k1
         if progress is not None:

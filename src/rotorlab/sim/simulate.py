@@ -18,6 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import layout as L
+from .._jit import compile_notice
 from ..control.base import CONTROLLERS
 from ..control.external import External
 from ..layout import LIM_FLIP_COS, LIM_OVERSPEED_FAILS, LIM_SUMMARY_EVERY, NLIM, NSUM
@@ -137,9 +138,10 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
             chunk = max(sc.control_every,
                         (n_steps // 50) // sc.control_every * sc.control_every)
         k = 0
+        run = compile_notice(run_group, key)
         while True:
             end = min(k + chunk, n_steps)
-            k = run_group(G, 1, 0, key, kind, ref_kind, sc.dt, k, end, end == n_steps,
+            k = run(G, 1, 0, key, kind, ref_kind, sc.dt, k, end, end == n_steps,
                           sc.control_every, sc.sample_every, limits, X, *rec, summary,
                           status, steps, n_rec)
             if show is not None:

@@ -9,7 +9,8 @@ $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e .
-	@echo "compiling the simulation kernels once (cached on disk) ..."
+# the warm-up run compiles the kernels into the on-disk cache, and says so on stderr when it
+# does (a checkout with the same kernel sources may have compiled them already)
 	$(VENV)/bin/rotorlab run smc-attitude --duration 0.01 --no-plots --out $(VENV)/warmup > /dev/null
 	touch $@
 

@@ -27,6 +27,7 @@ from numba.extending import overload
 
 from .. import control, disturbances, references  # noqa: F401  (registers the built-ins)
 from .. import layout as L
+from .._jit import compile_notice
 from ..control.base import CONTROLLERS, ControllerSpec
 from ..disturbances.base import DISTURBANCES, DisturbanceSpec
 from ..group import G_DP, G_DS, G_EXT, at
@@ -50,15 +51,19 @@ def kernel_key() -> str:
 _ENTRIES: dict[tuple[int, str], Any] = {}
 
 
-def call_keyed(kernel: Any, key: str, *args: Any) -> Any:
+def call_keyed(kernel: Any, key: str, *args: Any, also: tuple[Any, ...] = ()) -> Any:
     """``kernel(*args)`` for a kernel specialised on the literal kernel key ``key`` (one of
     ``args``). Through its dispatcher every call would re-run numba's typing to find the
     literal specialisation again (4-60 ms a call, measured); after the first call this goes
-    straight to the compiled entry point of the one specialisation whose key matches."""
+    straight to the compiled entry point of the one specialisation whose key matches.
+
+    The first call in a process goes through ``_jit.compile_notice``: if ``kernel`` (or a
+    kernel in ``also``, to be called right after it) has to compile, one line on stderr
+    says so before the wait. Call this after every check of the input."""
     entry = _ENTRIES.get((id(kernel), key))
     if entry is not None:
         return entry(*args)
-    out = kernel(*args)
+    out = compile_notice(kernel, key, *also)(*args)
     sigs = [s for s in kernel.overloads if any(
         isinstance(t, types.StringLiteral) and t.literal_value == key for t in s)]
     if len(sigs) == 1:

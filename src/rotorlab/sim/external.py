@@ -240,7 +240,7 @@ def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
     k = 0
     while k < n_steps:
         t = k * dt
-        call_keyed(observe_groups, key, ga.Gs, ga.nls, key, ref_kind, t)
+        call_keyed(observe_groups, key, ga.Gs, ga.nls, key, ref_kind, t, also=(advance,))
         cmd = controller(t, observation(ga, t, single))
         ga.put("controller_input", command_rows(cmd, ga.n, single))
         k1 = min(k + ctrl_every, n_steps)

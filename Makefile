@@ -25,7 +25,7 @@ demo: $(VENV)/.installed
 test: $(VENV)/.installed-test
 	$(PY) -m pytest
 
-# the CLI fuzz test at 20,000 examples (the suite runs 1,000 with CI set, 200 without);
+# the CLI fuzz test at 20,000 random examples (the suite runs the same 1,000 every time);
 # ROTORLAB_FUZZ_LOG=FILE records each example's exit code and first stderr line
 ROTORLAB_FUZZ_EXAMPLES ?= 20000
 fuzz: $(VENV)/.installed-test

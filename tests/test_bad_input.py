@@ -188,9 +188,15 @@ CASES: dict[str, Case] = {
         ["run", "tilt-stabilize", "--set", "model.\x1b[31mred=1"], ["model.\\x1b[31mred"]),
     "newline-in-file-name": lambda t, m: (
         ["run", str(t / "two\nlines.toml")], ["two\\nlines.toml", "no such scenario file"]),
-    "newline-in-value": lambda t, m: (  # the preset name is echoed as the source
+    "newline-in-value": lambda t, m: (  # the preset name is echoed, escaped
         ["run", "tilt-stabilize", "--set", 'vehicle="pap\\ner2"'],
-        ["pap\\ner2", "no such preset"]),
+        ["--set: vehicle: 'pap\\ner2': no such preset"]),
+    # a preset the scenario names but that does not exist: the scenario's key is to blame
+    "missing-preset-in-file": lambda t, m: (
+        ["run", scenario_file(t, 'vehicle = "nope"\n')],
+        ["scen.toml: vehicle: 'nope': no such preset (known: paper1"]),
+    "folder-as-preset-in-file": lambda t, m: (
+        ["run", scenario_file(t, 'vehicle = "."\n')], ["scen.toml: vehicle: '.': is a folder"]),
     "line-separator-in-value": lambda t, m: (
         ["run", "tilt-stabilize", "--set", 'vehicle="a\u2028b"'], ["a\\u2028b"]),
     "million-element-list": lambda t, m: (

@@ -10,9 +10,10 @@ unknown keys, empty tables), or write broken TOML; the command line adds random
 ``--set``, ``--dt`` and odd ``--out`` paths. ``--duration`` is always set last, to at most
 0.05 s, so that each example simulates little.
 
-Profiles: ``ci`` (chosen when ``CI`` is set) runs 1,000 derandomised examples; the default
-runs 200; ``ROTORLAB_FUZZ_EXAMPLES=N`` (``make fuzz``) runs N. ``ROTORLAB_FUZZ_LOG=FILE``
-appends one line per example (exit code, first stderr line) for a report.
+Profiles: the suite (``make test``, CI) runs 1,000 derandomised examples, the same ones every
+time; ``ROTORLAB_FUZZ_EXAMPLES=N`` (``make fuzz``: 20,000) runs N random ones.
+``ROTORLAB_FUZZ_LOG=FILE`` appends one line per example (exit code, first stderr line) for a
+report.
 """
 
 from __future__ import annotations
@@ -33,12 +34,11 @@ from rotorlab.errors import escape_line
 from rotorlab.scenarios.scenario import load_scenario, resolved_tables, to_toml
 
 _COMMON = dict(deadline=None, suppress_health_check=list(HealthCheck))
-settings.register_profile("ci", derandomize=True, max_examples=1000, **_COMMON)
-settings.register_profile("dev", max_examples=200, **_COMMON)
+settings.register_profile("suite", derandomize=True, max_examples=1000, **_COMMON)
 _N = os.environ.get("ROTORLAB_FUZZ_EXAMPLES")
 if _N:
     settings.register_profile("fuzz", max_examples=int(_N), derandomize=False, **_COMMON)
-settings.load_profile("fuzz" if _N else "ci" if os.environ.get("CI") else "dev")
+settings.load_profile("fuzz" if _N else "suite")
 
 NAMES = builtin_names()
 TABLES = {n: resolved_tables(load_scenario(n)) for n in NAMES}

@@ -191,7 +191,13 @@ def _vehicle(raw: Mapping[str, Any], src: str) -> tuple[VehicleParams, str]:
         beside = Path(src).parent / spec
         if spec.endswith(".toml") and not Path(spec).is_absolute() and beside.is_file():
             spec = str(beside)  # a preset path is relative to the scenario file
-        data, psrc = preset_dict(spec)
+        try:
+            data, psrc = preset_dict(spec)
+        except ConfigError as e:
+            if e.source != spec:    # a preset file that was found but is broken
+                raise
+            # not found, a folder, unreadable: the scenario's "vehicle" key named it
+            raise ConfigError(src, "vehicle", f"{name!r}: {e.problem}") from None
     else:
         raise ConfigError(src, "vehicle", "missing preset name (e.g. \"paper2\") or table")
     data = copy.deepcopy(data)

@@ -21,6 +21,7 @@ from .disturbances import (DISTURBANCES, DisturbanceSpec, ScheduledWrench,
 from .errors import ConfigError
 from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_effectiveness,
                        wrench_matrix)
+from .linear import LinearModel, OperatingPoint, linearize, linearize_closed_loop, trim
 from .params import ModelOptions, MotorParams, VehicleParams, load_preset, pack
 from .references import (REFERENCES, AttitudeSquare, Circle, Helix, ReferenceSpec, Setpoint,
                          register_reference)
@@ -34,14 +35,15 @@ from .sim.simulate import simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
-    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
-    "LQRConfig", "Limits", "Metrics", "ModelOptions", "MotorParams", "Observation",
-    "OpenLoop", "Output", "REFERENCES", "ReferenceSpec", "RotorGeometry", "SMCConfig",
-    "SMCGains", "Scenario", "ScheduledWrench", "Setpoint", "SimResult", "Status",
-    "VehicleParams", "Wrench", "builtin_names", "closed_loop_poles", "conventional_mixer",
-    "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
-    "perturbed_params", "random_targets", "register_controller", "register_disturbance",
-    "register_reference", "simulate", "simulate_batch", "tilt_effectiveness",
-    "wrench_matrix",
+    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle",
+    "ConfigError", "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External",
+    "Helix", "Initial", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions",
+    "MotorParams", "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES",
+    "ReferenceSpec", "RotorGeometry", "SMCConfig", "SMCGains", "Scenario",
+    "ScheduledWrench", "Setpoint", "SimResult", "Status", "VehicleParams", "Wrench",
+    "builtin_names", "closed_loop_poles", "conventional_mixer", "linearize",
+    "linearize_closed_loop", "load_preset", "load_scenario", "lqr_gain", "pack",
+    "pack_disturbances", "paper1_mixer", "perturbed_params", "random_targets",
+    "register_controller", "register_disturbance", "register_reference", "simulate",
+    "simulate_batch", "tilt_effectiveness", "trim", "wrench_matrix",
 ]

@@ -1,4 +1,4 @@
-"""``rotorlab`` command line: list, run, params, design, bench.
+"""``rotorlab`` command line: list, run, params, design, trim, linearize, bench.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
 ``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
@@ -220,6 +220,100 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _finite(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return v
+
+
+def _plant_and_pose(args: argparse.Namespace) -> tuple[Any, Any, Any, list[float],
+                                                        list[float]]:
+    """``(scenario or None, vehicle, model, position m, attitude rad)`` of ``trim`` and
+    ``linearize``: a preset at the origin, level, or a scenario at its reference's base
+    pose; ``--position`` and ``--attitude-deg`` replace the pose."""
+    from . import layout as L
+    from .params import ModelOptions, load_preset, preset_names
+    from .scenarios.scenario import load_scenario
+
+    sets = getattr(args, "set", None) or []
+    if args.target in preset_names() and not sets:
+        sc, vehicle, model = None, load_preset(args.target), ModelOptions()
+        position, attitude = [0.0] * 3, [0.0] * 3
+    else:
+        sc = load_scenario(args.target, sets)
+        vehicle, model = sc.vehicle, sc.model
+        Rp = sc.reference_params
+        position = Rp[L.RP_POS0:L.RP_POS0 + 3].tolist()
+        attitude = Rp[L.RP_ATT0:L.RP_ATT0 + 3].tolist()
+    if getattr(args, "position", None) is not None:
+        position = list(args.position)
+    if getattr(args, "attitude_deg", None) is not None:
+        attitude = [math.radians(a) for a in args.attitude_deg]
+    return sc, vehicle, model, position, attitude
+
+
+def _fmt_row(values: Sequence[float], fmt: str) -> str:
+    return " ".join(format(v, fmt) for v in values)
+
+
+def _cmd_trim(args: argparse.Namespace) -> int:
+    from .linear import trim
+
+    with _checking_input():
+        _, vehicle, model, position, attitude = _plant_and_pose(args)
+        op = trim(vehicle, model, position, attitude)
+    if args.json:
+        print(json.dumps(op.to_dict(), indent=2))
+        return EXIT_OK
+    print(f"trim of {op.vehicle} (rotors {model.rotor_model}, servos {model.servo_model}) "
+          f"at position [{_fmt_row(op.position, 'g')}] m (NED), attitude "
+          f"[{_fmt_row([math.degrees(a) for a in op.attitude], '.6g')}] deg (ZYX)")
+    print(f"  rotor speed n1..n4   {_fmt_row(op.rotor_speed, '10.4f')} rad/s")
+    print(f"  tilt alpha1..alpha4  {_fmt_row([math.degrees(a) for a in op.tilt], '10.4f')} deg")
+    print(f"  body force Fx Fy Fz  {_fmt_row(op.wrench[:3], '10.4f')} N (FRD)")
+    print(f"  body moment Mx My Mz {_fmt_row(op.wrench[3:], '10.2e')} N m (FRD)")
+    print(f"  largest |dx/dt| at the trim: {op.residual:.2e}")
+    return EXIT_OK
+
+
+def _cmd_linearize(args: argparse.Namespace) -> int:
+    from .linear import linearize, linearize_closed_loop, trim
+
+    if args.closed_loop and args.inputs is not None:
+        _say("--inputs does not apply with --closed-loop (its inputs are the reference)")
+        return EXIT_BAD_INPUT
+    with _checking_input():
+        sc, vehicle, model, position, attitude = _plant_and_pose(args)
+        op = trim(vehicle, model, position, attitude)
+        if args.closed_loop:
+            if sc is None:
+                raise ConfigError(args.target, "--closed-loop", "needs a scenario (a "
+                                  "controller and a reference), not a vehicle preset")
+            lm = linearize_closed_loop(sc, op)
+        else:
+            lm = linearize(vehicle, model, op, inputs=args.inputs or "actuators")
+    paths = lm.write(args.out) if args.out is not None else []
+    if args.json:
+        print(json.dumps(lm.to_dict(), indent=2))
+        return EXIT_OK
+    what = f"closed loop with {lm.controller}" if lm.controller else "plant"
+    print(f"linear model of the {what} ({lm.vehicle}) at position "
+          f"[{_fmt_row(op.position, 'g')}] m, attitude "
+          f"[{_fmt_row([math.degrees(a) for a in op.attitude], '.6g')}] deg")
+    print(f"  states ({len(lm.state_names)}): {' '.join(lm.state_names)}")
+    print(f"  inputs ({len(lm.input_names)}, {lm.inputs}): {' '.join(lm.input_names)}")
+    print("  poles: " + ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in lm.poles()))
+    print(f"  largest |dxi/dt| at the operating point: {lm.residual:.2e}")
+    if paths:
+        print(f"  files: {', '.join(paths)}")
+    return EXIT_OK
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -255,6 +349,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE")
     s.add_argument("--json", action="store_true", help="one JSON object")
     s.set_defaults(func=_cmd_design)
+    for name, help_ in (("trim", "the rotor speeds and tilts that hold a vehicle at a pose"),
+                        ("linearize", "a scenario's plant or closed loop, linearised")):
+        s = sub.add_parser(name, help=help_)
+        s.add_argument("target", metavar="SCENARIO_OR_PRESET", help="a vehicle preset (level, at the origin) "
+                       "or a scenario (at its reference's base pose)")
+        s.add_argument("--position", nargs=3, type=_finite, metavar=("X", "Y", "Z"),
+                       help="m, world NED")
+        s.add_argument("--attitude-deg", nargs=3, type=_finite,
+                       metavar=("PHI", "THETA", "PSI"), help="Euler ZYX, deg")
+        s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                       help="override a scenario key (dotted path), repeatable")
+        s.add_argument("--json", action="store_true", help="one JSON object")
+        s.set_defaults(func=_cmd_trim)
+    s.add_argument("--inputs", choices=("actuators", "wrench"),
+                   help="actuator commands (default) or the body wrench")
+    s.add_argument("--closed-loop", action="store_true",
+                   help="with the scenario's controller in the loop (inputs: the reference)")
+    s.add_argument("--out", metavar="DIR", help="write linear.npz, linear.md, poles.csv")
+    s.set_defaults(func=_cmd_linearize)
     s = sub.add_parser("bench", help="measure simulation speed against a numpy baseline")
     s.add_argument("--json", action="store_true", help="one JSON object")
     s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")

@@ -158,7 +158,7 @@ class LinearModel:
             with open(paths[1], "w", encoding="utf-8") as fh:
                 fh.write(self._markdown())
             with open(paths[2], "w", encoding="utf-8") as fh:
-                fh.write("re,im\n" + "".join(f"{z.real!r},{z.imag!r}\n"
+                fh.write("re,im\n" + "".join(f"{float(z.real)!r},{float(z.imag)!r}\n"
                                               for z in self.poles()))
         except OSError as e:
             raise ConfigError(folder, "--out", f"cannot write the files: "

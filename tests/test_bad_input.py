@@ -237,6 +237,19 @@ CASES: dict[str, Case] = {
         ["run", "tilt-stabilize", "--duration", "1e7"], ["GB", "samples", "--force"]),
     "control-rate-1e-300": lambda t, m: (
         ["run", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate", "steps"]),
+    # trim and linearize: a pose no setting holds, a point with no derivative, a bad --out
+    "trim-not-utf8": lambda t, m: (["trim", non_utf8(t)], ["latin1.toml", "not UTF-8"]),
+    "trim-beyond-the-thrust": lambda t, m: (
+        ["trim", "smc-attitude", "--set", "vehicle_overrides.rotor_speed_max=150"],
+        ["trim: attitude: needs 2.08 N more thrust than the rotors can give"]),
+    "trim-beyond-the-tilt": lambda t, m: (
+        ["trim", "paper2", "--attitude-deg", "0", "75", "0"], ["beyond tilt_max (60 deg)"]),
+    "trim-position-not-finite": lambda t, m: (
+        ["trim", "paper2", "--position", "0", "inf", "0"], ["--position", "finite"]),
+    "linearize-smc-sign": lambda t, m: (
+        ["linearize", "smc-attitude", "--closed-loop"], ["not differentiable"]),
+    "linearize-out-is-a-file": lambda t, m: (
+        ["linearize", "paper2", "--out", _file(t)], ["--out", "cannot write"]),
     "design-control-rate-1e-300": lambda t, m: (
         ["design", "tilt-stabilize", "--set", "control_rate=1e-300"], ["control_rate"]),
     "one-billion-steps": lambda t, m: (

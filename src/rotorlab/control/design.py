@@ -15,12 +15,22 @@ from ..params import vehicle_to_dict
 from .allocation import FLAG_NAMES, allocate_tilt, allocation_pinv
 
 
+def hover_wrench(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
+                 psi: float = 0.0) -> np.ndarray:
+    """The body wrench that holds the vehicle still at an attitude (rad): ``[R^T [0, 0,
+    -m g]; 0, 0, 0]`` (FRD, N and N m), the weight carried and no moment."""
+    R = euler_to_rotation(phi, theta, psi)
+    return np.concatenate([R.T @ np.array([0.0, 0.0, -P[L.P_MASS] * P[L.P_G]]),
+                           np.zeros(3)])
+
+
 def hover_trim(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
                psi: float = 0.0) -> dict[str, Any]:
-    """Rotor speeds (rad/s) and tilts (rad) that hold the vehicle still at an attitude (rad):
-    body wrench ``[R^T [0, 0, -m g]; 0]`` through the allocation."""
-    R = euler_to_rotation(phi, theta, psi)
-    w = np.concatenate([R.T @ np.array([0.0, 0.0, -P[L.P_MASS] * P[L.P_G]]), np.zeros(3)])
+    """Rotor speeds (rad/s) and tilts (rad) the allocation commands to hold the vehicle
+    still at an attitude (rad): ``hover_wrench`` through the allocation, clipped to the
+    limits and flagged where it must be (``rotorlab.linear.trim.trim`` finds a setting
+    within the limits when the allocation's is not, or says why there is none)."""
+    w = hover_wrench(P, phi, theta, psi)
     u = np.zeros(L.NU)
     flags = allocate_tilt(w, allocation_pinv(P), P[L.P_NMAX], P[L.P_TILT_MAX], u)
     return {"attitude_deg": [math.degrees(a) for a in (phi, theta, psi)],

@@ -32,8 +32,9 @@ import scipy.optimize
 from .. import layout as L
 from .. import validation as V
 from ..control.allocation import allocation_pinv, mixer_inverse
+from ..control.design import hover_wrench
 from ..errors import ConfigError
-from ..frames import euler_to_quat, euler_to_rotation
+from ..frames import euler_to_quat
 from ..geometry import wrench_matrix
 from ..models.dynamics import body_wrench, derivative
 from ..params import ModelOptions, VehicleParams, pack
@@ -288,8 +289,7 @@ def trim(vehicle: VehicleParams, model: ModelOptions | None = None,
     attitude = V.vector(SOURCE, "attitude", attitude, 3)
     P = pack(vehicle, model)
     weight = vehicle.mass * vehicle.g
-    R = euler_to_rotation(*attitude)
-    w = np.concatenate([R.T @ np.array([0.0, 0.0, -weight]), np.zeros(3)])
+    w = hover_wrench(P, *attitude)
     if w[2] >= -1e-12 * weight:
         raise ConfigError(SOURCE, "attitude", f"at {_pose_text(attitude)} the vehicle is on "
                           "its side or upside down: its rotors cannot hold it up")

@@ -263,13 +263,13 @@ def test_cli_trim_and_linearize_print_and_write_the_named_model(capsys, tmp_path
                      str(out)]) == 0
     text = capsys.readouterr().out
     assert "closed loop with lqr" in text and "-56.1" in text
-    with np.load(out / "linear.npz") as z:
+    with np.load(out / "linear_model.npz") as z:
         assert tuple(z["state_names"]) == STATES
         assert z["A"].shape == (12, 12) and z["B"].shape == (12, len(z["input_names"]))
         poles = np.linalg.eigvals(z["A"])
     csv = np.loadtxt(out / "poles.csv", delimiter=",", skiprows=1)
     assert np.allclose(np.sort_complex(csv[:, 0] + 1j * csv[:, 1]), np.sort_complex(poles))
-    assert "| phi | rad |" in (out / "linear.md").read_text()
+    assert "| phi | rad |" in (out / "linear_model.md").read_text()
     assert cli.main(["linearize", "paper1", "--inputs", "wrench", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["input_names"] == ["Fz", "Mx", "My", "Mz"]

@@ -241,7 +241,10 @@ def _plant_and_pose(args: argparse.Namespace) -> tuple[Any, Any, Any, list[float
     from .scenarios.scenario import load_scenario
 
     sets = getattr(args, "set", None) or []
-    if args.target in preset_names() and not sets:
+    if args.target in preset_names():
+        if sets:
+            raise ConfigError("--set", sets[0].split("=", 1)[0].strip(), "changes a "
+                              f"scenario, and {args.target} is a vehicle preset")
         sc, vehicle, model = None, load_preset(args.target), ModelOptions()
         position, attitude = [0.0] * 3, [0.0] * 3
     else:
@@ -352,8 +355,9 @@ def build_parser() -> argparse.ArgumentParser:
     for name, help_ in (("trim", "the rotor speeds and tilts that hold a vehicle at a pose"),
                         ("linearize", "a scenario's plant or closed loop, linearised")):
         s = sub.add_parser(name, help=help_)
-        s.add_argument("target", metavar="SCENARIO_OR_PRESET", help="a vehicle preset (level, at the origin) "
-                       "or a scenario (at its reference's base pose)")
+        s.add_argument("target", metavar="SCENARIO_OR_PRESET",
+                       help="a vehicle preset (level, at the origin) or a scenario (at its "
+                            "reference's base pose)")
         s.add_argument("--position", nargs=3, type=_finite, metavar=("X", "Y", "Z"),
                        help="m, world NED")
         s.add_argument("--attitude-deg", nargs=3, type=_finite,
@@ -366,7 +370,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="actuator commands (default) or the body wrench")
     s.add_argument("--closed-loop", action="store_true",
                    help="with the scenario's controller in the loop (inputs: the reference)")
-    s.add_argument("--out", metavar="DIR", help="write linear.npz, linear.md, poles.csv")
+    s.add_argument("--out", metavar="DIR",
+                   help="write linear_model.npz, linear_model.md and poles.csv there")
     s.set_defaults(func=_cmd_linearize)
     s = sub.add_parser("bench", help="measure simulation speed against a numpy baseline")
     s.add_argument("--json", action="store_true", help="one JSON object")

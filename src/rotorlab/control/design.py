@@ -28,7 +28,7 @@ def hover_trim(P: np.ndarray, phi: float = 0.0, theta: float = 0.0,
                psi: float = 0.0) -> dict[str, Any]:
     """Rotor speeds (rad/s) and tilts (rad) the allocation commands to hold the vehicle
     still at an attitude (rad): ``hover_wrench`` through the allocation, clipped to the
-    limits and flagged where it must be (``rotorlab.linear.trim.trim`` finds a setting
+    limits and flagged where it must be (``rotorlab.linear.operating_point.trim`` finds a setting
     within the limits when the allocation's is not, or says why there is none)."""
     w = hover_wrench(P, phi, theta, psi)
     u = np.zeros(L.NU)

@@ -52,7 +52,7 @@ from ..geometry import wrench_matrix
 from ..models.dynamics import attitude_of, derivative
 from ..params import ModelOptions, VehicleParams, pack
 from ..scenarios.objects import Scenario
-from .trim import OperatingPoint, trim
+from .operating_point import OperatingPoint, trim
 
 INPUTS = ("actuators", "wrench")
 """What the inputs of an open-loop model are: the actuator commands (rotor speeds in rad/s,
@@ -139,12 +139,13 @@ class LinearModel:
                 "residual": self.residual}
 
     def write(self, folder: str) -> list[str]:
-        """Write ``linear.npz`` (``A``, ``B``, ``C``, ``D``, the names, units and operating
-        point), ``linear.md`` (names, units, operating point and poles as tables) and
+        """Write ``linear_model.npz`` (``A``, ``B``, ``C``, ``D``, the names, units and
+        operating point), ``linear_model.md`` (names, units, operating point and poles) and
         ``poles.csv`` (``re, im``, 1/s) into ``folder`` (created if missing; these three
         files are replaced, nothing else is touched); returns their paths.
         ``ConfigError`` (key ``--out``) when the folder cannot be written."""
-        paths = [os.path.join(folder, n) for n in ("linear.npz", "linear.md", "poles.csv")]
+        paths = [os.path.join(folder, n)
+                 for n in ("linear_model.npz", "linear_model.md", "poles.csv")]
         try:
             os.makedirs(folder, exist_ok=True)
             np.savez(paths[0], A=self.A, B=self.B, C=self.C, D=self.D,
@@ -169,8 +170,9 @@ class LinearModel:
         what = f"the closed loop with {self.controller}" if self.controller else "the plant"
         lines = [f"# Linear model of {what} ({self.vehicle}), inputs: {self.inputs}", "",
                  "`dxi/dt = A xi + B v`, `y = C xi + D v` in deviations from the operating "
-                 "point; the matrices are in `linear.npz` (rows and columns in the order "
-                 "below; outputs = states). World NED, body FRD, Euler ZYX, SI units.", ""]
+                 "point; the matrices are in `linear_model.npz` (rows and columns in the "
+                 "order below; outputs = states). World NED, body FRD, Euler ZYX, SI "
+                 "units.", ""]
         for title, names, units, op in (("States", self.state_names, self.state_units,
                                          self.x_op),
                                         ("Inputs", self.input_names, self.input_units,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import math
 import os
@@ -235,7 +236,8 @@ def _plant_and_pose(args: argparse.Namespace) -> tuple[Any, Any, Any, list[float
                                                         list[float]]:
     """``(scenario or None, vehicle, model, position m, attitude rad)`` of ``trim`` and
     ``linearize``: a preset at the origin, level, or a scenario at its reference's base
-    pose; ``--position`` and ``--attitude-deg`` replace the pose."""
+    pose; ``--position`` and ``--attitude-deg`` replace the pose (with ``--closed-loop``
+    the reference's too)."""
     from . import layout as L
     from .params import ModelOptions, load_preset, preset_names
     from .scenarios.scenario import load_scenario
@@ -297,7 +299,10 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
             if sc is None:
                 raise ConfigError(args.target, "--closed-loop", "needs a scenario (a "
                                   "controller and a reference), not a vehicle preset")
-            lm = linearize_closed_loop(sc, op)
+            # the reference holds the operating pose (--position, --attitude-deg move both)
+            ref = dataclasses.replace(sc.reference, position=tuple(op.position),
+                                      attitude=tuple(op.attitude))
+            lm = linearize_closed_loop(dataclasses.replace(sc, reference=ref), op)
         else:
             lm = linearize(vehicle, model, op, inputs=args.inputs or "actuators")
     paths = lm.write(args.out) if args.out is not None else []

@@ -67,7 +67,7 @@ _KINK = 0.02
 row, before a point counts as not differentiable."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinearModel:
     """``dxi/dt = A xi + B v``, ``y = C xi + D v``, deviations from ``(x_op, u_op)``.
 
@@ -491,8 +491,13 @@ def linearize_closed_loop(scenario: Scenario, x_op: Any = None) -> LinearModel:
     r0 = _reference_at_rest(scenario)
     if x_op is None:
         x_op = trim(vehicle, model, r0[L.R_POS0:L.R_POS0 + 3], r0[L.R_ATT0:L.R_ATT0 + 3])
-    x, u_given = _operating(vehicle, model, x_op, np.zeros(L.NU) if not isinstance(
-        x_op, OperatingPoint) else None)
+    if isinstance(x_op, OperatingPoint):
+        x, u_given = _operating(vehicle, model, x_op, None)
+    else:   # the actuator slots of the state stand for the command the controller replaces
+        xs = np.asarray(V.vector(_SOURCE, "x_op", x_op, L.NX))
+        held = np.concatenate([xs[L.ROTOR0:L.ROTOR0 + L.NROTORS],
+                               xs[L.TILT0:L.TILT0 + L.NROTORS]])
+        x, u_given = _operating(vehicle, model, xs, held)
     P = scenario.params
     Cv = scenario.controller_vector()
     co = _Coordinates(P, vehicle.tilt_max > 0.0)

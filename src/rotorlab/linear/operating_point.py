@@ -46,7 +46,7 @@ _FEASIBLE_TOL = 1e-9
 """Relative slack of the limits when a solution is checked against them."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class OperatingPoint:
     """A vehicle at rest at a pose, and the actuator settings that hold it there.
 

@@ -158,6 +158,37 @@ def test_the_jacobian_at_hover_is_the_analytic_one_and_b_is_not_zero_with_ideal_
     assert np.allclose(lm.x_op[6:9], [0.0, 0.0, psi], atol=1e-15)
 
 
+@pytest.mark.parametrize("vehicle, names", [
+    (P2, ("Fx", "Fy", "Fz", "Mx", "My", "Mz")), (P1, ("Fz", "Mx", "My", "Mz"))])
+def test_wrench_inputs_act_as_a_body_force_and_moment(vehicle, names):
+    # through the allocation, a body wrench is exactly the rotors' (A A^+ = I; the inverse
+    # mixer): dv/dF = R / m in the world, domega/dM = I^-1
+    psi = math.radians(-40.0)
+    lm = rl.linearize(vehicle, rl.ModelOptions(), rl.trim(vehicle, attitude=(0.0, 0.0, psi)),
+                      inputs="wrench")
+    assert lm.input_names == names and lm.input_units[names.index("Mx")] == "N m"
+    B = np.zeros((12, 6))
+    B[3:6, 0:3] = rz(psi) / vehicle.mass
+    B[9:12, 3:6] = np.diag(1.0 / np.array([vehicle.ixx, vehicle.iyy, vehicle.izz]))
+    B = B[:, [("Fx", "Fy", "Fz", "Mx", "My", "Mz").index(n) for n in names]]
+    assert np.abs(lm.B - B).max() <= 1e-9 * np.abs(B).max()
+
+
+def test_the_simplified_variant_names_its_euler_rates_and_integrates_them():
+    model = rl.ModelOptions(variant="simplified", rigid_coupling=False, gyroscopic=False,
+                            servo_reaction=False)
+    lm = rl.linearize(P2, model, rl.trim(P2, model, attitude=np.radians([10.0, 5.0, 0.0])))
+    assert lm.state_names[9:12] == ("phi_dot", "theta_dot", "psi_dot")
+    assert np.allclose(lm.A[6:9, 9:12], np.eye(3), atol=1e-9)   # dTheta/dt = the slots
+
+
+def test_to_statespace_without_python_control_says_how_to_install_it(monkeypatch):
+    lm = rl.linearize(P2)
+    monkeypatch.setitem(__import__("sys").modules, "control", None)
+    with pytest.raises(ImportError, match=r"rotorlab\[control\]"):
+        lm.to_statespace()
+
+
 def test_actuator_dynamics_are_states_and_the_actuator_columns_move_to_a():
     model = rl.ModelOptions(rotor_model="first_order", servo_model="first_order")
     lm = rl.linearize(P2, model, rl.trim(P2, model))

@@ -303,18 +303,16 @@ def _jacobian(f: Callable[[np.ndarray], np.ndarray], v0: np.ndarray, scale: np.n
 
 def _operating(vehicle: VehicleParams, model: ModelOptions, x_op: Any,
                u_op: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The plant state (quaternion normalised) and command of an operating point given as
+    an ``OperatingPoint`` or as a state and a command, checked."""
     if isinstance(x_op, OperatingPoint):
-        x = np.array(x_op.x, dtype=float)
-        u = np.array(x_op.u if u_op is None else u_op, dtype=float)
-    else:
-        if u_op is None:
-            raise ConfigError(_SOURCE, "u_op", "give the command at the operating point "
-                              f"({L.NU} numbers: rotor speeds in rad/s, then tilts in rad), "
-                              "or an OperatingPoint (rotorlab.trim) as x_op")
-        x = np.array(V.vector(_SOURCE, "x_op", x_op, L.NX))
-        u = np.array(V.vector(_SOURCE, "u_op", u_op, L.NU))
-    x = np.array(V.vector(_SOURCE, "x_op", x, L.NX))
-    u = np.array(V.vector(_SOURCE, "u_op", u, L.NU))
+        x_op, u_op = x_op.x, x_op.u if u_op is None else u_op
+    elif u_op is None:
+        raise ConfigError(_SOURCE, "u_op", "give the command at the operating point "
+                          f"({L.NU} numbers: rotor speeds in rad/s, then tilts in rad), or "
+                          "an OperatingPoint (rotorlab.trim) as x_op")
+    x = np.array(V.vector(_SOURCE, "x_op", x_op, L.NX))
+    u = np.array(V.vector(_SOURCE, "u_op", u_op, L.NU))
     q = x[L.QW:L.QZ + 1]
     if not np.linalg.norm(q) > 0.0:
         raise ConfigError(_SOURCE, "x_op", "the quaternion (qw, qx, qy, qz) is zero")

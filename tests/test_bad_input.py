@@ -195,6 +195,10 @@ CASES: dict[str, Case] = {
     "missing-preset-in-file": lambda t, m: (
         ["run", scenario_file(t, 'vehicle = "nope"\n')],
         ["scen.toml: vehicle: 'nope': no such preset (known: paper1"]),
+    "empty-preset-in-file": lambda t, m: (
+        ["run", scenario_file(t, 'vehicle = ""\n')], ["scen.toml: vehicle: is empty"]),
+    "folder-as-preset-in-file-by-dot-slash": lambda t, m: (
+        ["run", scenario_file(t, 'vehicle = "./"\n')], ["scen.toml: vehicle: './': is a folder"]),
     "folder-as-preset-in-file": lambda t, m: (
         ["run", scenario_file(t, 'vehicle = "."\n')], ["scen.toml: vehicle: '.': is a folder"]),
     "line-separator-in-value": lambda t, m: (

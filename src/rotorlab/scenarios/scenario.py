@@ -187,6 +187,9 @@ def _vehicle(raw: Mapping[str, Any], src: str) -> tuple[VehicleParams, str]:
         data.setdefault("name", "inline")
         name, psrc = "", f"{src} (vehicle)"
     elif isinstance(spec, str):
+        if not spec.strip():
+            raise ConfigError(src, "vehicle", "is empty: give a preset name (e.g. \"paper2\"), "
+                              "a preset file or a table")
         name = spec
         beside = Path(src).parent / spec
         if spec.endswith(".toml") and not Path(spec).is_absolute() and beside.is_file():
@@ -194,7 +197,7 @@ def _vehicle(raw: Mapping[str, Any], src: str) -> tuple[VehicleParams, str]:
         try:
             data, psrc = preset_dict(spec)
         except ConfigError as e:
-            if e.source != spec:    # a preset file that was found but is broken
+            if e.source not in (spec, str(Path(spec))):  # found, but the file is broken
                 raise
             # not found, a folder, unreadable: the scenario's "vehicle" key named it
             raise ConfigError(src, "vehicle", f"{name!r}: {e.problem}") from None

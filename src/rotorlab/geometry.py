@@ -33,6 +33,7 @@ from . import layout as L
 from . import validation as V
 from ._jit import jit_alloc, jit_inline
 from .errors import ConfigError
+from .frames import rot_x, rot_z
 from .group import at, load_rows
 
 W = L.LANES
@@ -181,3 +182,24 @@ def paper1_mixer(P: np.ndarray) -> np.ndarray:
     M = conventional_mixer(P)
     d = P[L.P_ARM]
     return np.vstack([M[0], M[1] / d, -M[2] / d, -M[3]])
+
+
+def rotor_frames(geometry: RotorGeometry,
+                 tilt: np.ndarray | tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Each rotor's hub and frame in the body (FRD), for drawing and checking.
+
+    Returns ``(hubs, frames)``: ``hubs[i] = O_i = Rz(a_i) [l, 0, 0]`` (m, shape ``(4, 3)``)
+    and ``frames[i] = B_R_Ri = Rz(a_i) Rx(alpha_i)`` (shape ``(4, 3, 3)``), whose columns
+    are the rotor frame's x (along the arm), y and z (the rotor axis; thrust points along
+    ``-z``, so the thrust direction is ``-frames[i][:, 2] = Rz(a_i) [0, sin(alpha_i),
+    -cos(alpha_i)]``). ``tilt``: the four tilt angles ``alpha_i``, rad.
+    """
+    alpha = np.asarray(tilt, dtype=np.float64).reshape(4)
+    hubs = np.empty((4, 3))
+    frames = np.empty((4, 3, 3))
+    for i, a in enumerate(geometry.arm_angles):
+        Rz = rot_z(a)
+        hubs[i] = Rz @ np.array([geometry.arm_length, 0.0, 0.0])
+        frames[i] = Rz @ rot_x(alpha[i])
+    return hubs, frames

@@ -12,12 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import numba
 import numpy as np
 
 from .. import layout as L
 from .. import validation as V
 from ..errors import ConfigError
 from ..params import derive
+from ..progress import progress_bar
 from ..control.base import CONTROLLERS
 from ..layout import NRP, NSUM
 from ..references.base import REFERENCES
@@ -59,8 +61,10 @@ class PreparedBatch:
     D: np.ndarray | None = None
     controller: Callable[..., Any] | None = None
 
-    def run(self) -> BatchResult:
-        """Run the kernel once and wrap what it kept."""
+    def run(self, progress: bool | None = False) -> BatchResult:
+        """Run the kernel once and wrap what it kept. ``progress``: a progress bar on
+        stderr (``rotorlab.progress``; ``None``: when stderr is a terminal); off by
+        default, so that a timed run is the kernel alone."""
         n = len(self.X0)
         X = self.X0.copy()
         cap = self.n_steps // self.sample_every + 2 if self.sample_every else 0
@@ -73,15 +77,27 @@ class PreparedBatch:
         steps = np.zeros(n, dtype=np.int64)
         n_rec = np.zeros(n, dtype=np.int64)
         D = self.D if self.D is not None else np.zeros((n, L.NDP))
+        recs = (rec_x, rec_u, rec_r, rec_aux)
         if self.controller is not None:
-            fly_external(self.controller, X, self.P, self.C, self.R, D, self.ref_kind,
-                         self.dt, self.n_steps, self.control_every, self.sample_every,
-                         self.limits, (rec_x, rec_u, rec_r, rec_aux), summary, status,
-                         steps, n_rec, False)
+            with progress_bar(self.n_steps, "batch", "step", progress) as show:
+                fly_external(self.controller, X, self.P, self.C, self.R, D, self.ref_kind,
+                             self.dt, self.n_steps, self.control_every, self.sample_every,
+                             self.limits, recs, summary, status, steps, n_rec, False, show)
         else:
-            run_batch(X, self.P, self.ctrl_kind, self.C, self.ref_kind, self.R, self.dt,
-                      self.n_steps, self.control_every, self.sample_every, self.limits,
-                      rec_x, rec_u, rec_r, rec_aux, summary, status, steps, n_rec, D=D)
+            with progress_bar(n, "batch", "vehicle", progress) as show:
+                # with a bar, the batch is flown a slice of vehicles at a time (about 20
+                # kernel calls, each a whole number of groups for every thread)
+                per = L.LANES * max(1, numba.get_num_threads())
+                chunk = max(n, 1) if show is None else max(per, -(-n // 20 // per) * per)
+                for a in range(0, max(n, 1), chunk):
+                    b = min(a + chunk, n)
+                    run_batch(X[a:b], self.P[a:b], self.ctrl_kind, self.C[a:b],
+                              self.ref_kind, self.R[a:b], self.dt, self.n_steps,
+                              self.control_every, self.sample_every, self.limits,
+                              *(r[a:b] for r in recs), summary[a:b], status[a:b],
+                              steps[a:b], n_rec[a:b], D=D[a:b])
+                    if show is not None:
+                        show(b)
         spec = list(CONTROLLERS)[self.ctrl_kind]
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary,
                           references=self.R.copy(),
@@ -146,7 +162,7 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
                    params: np.ndarray | None = None, references: np.ndarray | None = None,
                    disturbances: np.ndarray | None = None, redesign: bool = False,
                    record: str = "summary", sample_every: int | None = None,
-                   **parts: Any) -> BatchResult:
+                   progress: bool | None = None, **parts: Any) -> BatchResult:
     """Simulate a batch of vehicles: one scenario, per-vehicle variations.
 
     Args:
@@ -168,11 +184,13 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
         record: ``"summary"`` (final states and summary only) or ``"full"``.
         sample_every: plant steps per recorded sample with ``record="full"`` (default: the
             scenario's).
+        progress: a progress bar on stderr (``rotorlab.progress``; default: when stderr
+            is a terminal, and only once the batch has taken a second).
     """
     return prepare_batch(scenario, n, controller=controller, reference=reference, x0=x0,
                          params=params, references=references, disturbances=disturbances,
                          redesign=redesign, record=record, sample_every=sample_every,
-                         **parts).run()
+                         **parts).run(progress=progress)
 
 
 def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,

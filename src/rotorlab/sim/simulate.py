@@ -18,6 +18,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import layout as L
+from ..progress import progress_bar
 from ..control.base import CONTROLLERS
 from ..control.external import External
 from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
@@ -30,17 +31,6 @@ from .external import fly_external, load_entry_point
 from .results import _STATUS_CODES, SimResult, Status
 
 _PARTS = tuple(f.name for f in dataclasses.fields(Scenario))
-
-
-def _progress_bar(total: int) -> Callable[[int], None]:
-    def show(done: int) -> None:
-        frac = done / total
-        bar = "#" * int(30 * frac)
-        sys.stdout.write(f"\r  [{bar:<30}] {100 * frac:5.1f} %")
-        if done >= total:
-            sys.stdout.write("\n")
-        sys.stdout.flush()
-    return show
 
 
 def _square_limit(v: float) -> float:
@@ -129,7 +119,8 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
             a callable ``controller(t, obs) -> command`` (``sim.external``).
         reference: a registered reference's config (``Setpoint(position=...)``,
             ``Circle(...)``, ...).
-        progress: show a progress bar (default: when stdout is a terminal).
+        progress: show a progress bar on stderr (``rotorlab.progress``; default: when
+            stderr is a terminal, and only once the run has taken a second).
         **parts: keyword-only, any other part of a ``Scenario``: ``model``,
             ``disturbances``, ``initial``, ``duration`` (s), ``dt`` (s), ``control_rate``
             (Hz), ``limits``, ``metrics``, ``output``, ``name``, ... (with a scenario as
@@ -156,30 +147,29 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
     steps = np.zeros(1, dtype=np.int64)
     n_rec = np.zeros(1, dtype=np.int64)
     check_batch_arrays(X, P, C, Rp, D, limits, *rec, summary, status, steps, n_rec)
-    if progress is None:
-        progress = sys.stdout.isatty()
-    show = _progress_bar(n_steps) if progress else None
-    if fn is not None:
-        fly_external(fn, X, P, C, Rp, D, ref_kind, sc.dt, n_steps, sc.control_every,
-                     sc.sample_every, limits, rec, summary, status, steps, n_rec, True, show)
-        k = int(steps[0])
-    else:
-        G = new_group(X, P, C, Rp, D, 0, 1)
-        key = kernel_key()
-        chunk = n_steps
-        if progress:
-            chunk = max(sc.control_every,
-                        (n_steps // 50) // sc.control_every * sc.control_every)
-        k = 0
-        while True:
-            end = min(k + chunk, n_steps)
-            k = call_keyed(run_group, key, G, 1, 0, key, kind, ref_kind, sc.dt, k, end,
-                           end == n_steps, sc.control_every, sc.sample_every, limits, X,
-                           *rec, summary, status, steps, n_rec)
-            if show is not None:
-                show(k)
-            if status[0] != 0 or k >= n_steps:
-                break
+    with progress_bar(n_steps, sc.name, "step", progress) as show:
+        if fn is not None:
+            fly_external(fn, X, P, C, Rp, D, ref_kind, sc.dt, n_steps, sc.control_every,
+                         sc.sample_every, limits, rec, summary, status, steps, n_rec, True,
+                         show)
+            k = int(steps[0])
+        else:
+            G = new_group(X, P, C, Rp, D, 0, 1)
+            key = kernel_key()
+            chunk = n_steps
+            if show is not None:  # about 50 kernel calls, each a whole number of periods
+                chunk = max(sc.control_every,
+                            (n_steps // 50) // sc.control_every * sc.control_every)
+            k = 0
+            while True:
+                end = min(k + chunk, n_steps)
+                k = call_keyed(run_group, key, G, 1, 0, key, kind, ref_kind, sc.dt, k, end,
+                               end == n_steps, sc.control_every, sc.sample_every, limits, X,
+                               *rec, summary, status, steps, n_rec)
+                if show is not None:
+                    show(k)
+                if status[0] != 0 or k >= n_steps:
+                    break
     code, n = int(status[0]), int(n_rec[0])
     status_ = _STATUS_CODES[code]
     t = np.empty(n)

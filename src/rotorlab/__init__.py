@@ -11,6 +11,7 @@ World NED, body FRD, Euler ZYX, SI units (``docs/conventions.md``).
 
 from __future__ import annotations
 
+from .analysis.animate import animate
 from .control import CONTROLLERS, ControllerSpec, register_controller
 from .control.external import External
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
@@ -39,8 +40,8 @@ __all__ = [
     "LQRConfig", "Limits", "Metrics", "ModelOptions", "MotorParams", "Observation",
     "OpenLoop", "Output", "REFERENCES", "ReferenceSpec", "RotorGeometry", "SMCConfig",
     "SMCGains", "Scenario", "ScheduledWrench", "Setpoint", "SimResult", "Status",
-    "VehicleParams", "Wrench", "builtin_names", "closed_loop_poles", "conventional_mixer",
-    "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
+    "VehicleParams", "Wrench", "animate", "builtin_names", "closed_loop_poles",
+    "conventional_mixer", "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
     "perturbed_params", "random_targets", "register_controller", "register_disturbance",
     "register_reference", "simulate", "simulate_batch", "tilt_effectiveness",
     "wrench_matrix",

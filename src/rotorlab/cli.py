@@ -1,4 +1,4 @@
-"""``rotorlab`` command line: list, run, params, design, bench.
+"""``rotorlab`` command line: list, run, params, design, bench, animate.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
 ``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
@@ -226,6 +226,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return run_bench(quick=args.quick, as_json=args.json)
 
 
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from .analysis.animate import animate
+
+    with _held_warnings():
+        path = animate(args.out_dir, args.format, speed=args.speed, fps=args.fps)
+    print(path)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rotorlab`` command."""
     p = _Parser(prog="rotorlab", description="Model, control and simulate quadrotors "
@@ -259,6 +268,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="one JSON object")
     s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")
     s.set_defaults(func=_cmd_bench)
+    s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
+    s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "
+                   "--out)")
+    s.add_argument("--format", default="gif", metavar="gif|mp4",
+                   help="gif (Pillow) or mp4 (needs ffmpeg); default gif")
+    s.add_argument("--speed", type=float, default=1.0, metavar="X",
+                   help="simulated seconds per second of animation (default 1)")
+    s.add_argument("--fps", type=float, default=20.0, metavar="N",
+                   help="frames per second (default 20)")
+    s.set_defaults(func=_cmd_animate)
     return p
 
 

@@ -42,6 +42,10 @@ from .metrics import compute_metrics
 OUTPUT_FILES = ("trajectory.csv", "metrics.json", "scenario.toml")
 """The files of every run (figures are ``*.png`` beside them)."""
 
+DERIVED_FILES = ("animation.gif", "animation.mp4", "report.html")
+"""Files that ``rotorlab animate`` and ``rotorlab report`` add to a run's folder; a run
+into the folder replaces them with the rest."""
+
 LOCK_TIMEOUT = 600.0
 """Seconds a run waits for another run writing into the same folder before it gives up."""
 
@@ -54,7 +58,8 @@ _TEMP = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-[0-9a-f]{8}")
 
 
 def _is_output_file(entry: os.DirEntry[str]) -> bool:
-    return ((entry.name in OUTPUT_FILES or entry.name.endswith(".png"))
+    return ((entry.name in OUTPUT_FILES or entry.name in DERIVED_FILES
+             or entry.name.endswith(".png"))
             and entry.is_file(follow_symlinks=False))
 
 

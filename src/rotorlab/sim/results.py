@@ -349,6 +349,18 @@ class SimResult(Recordings):
 
         return write_outputs(self, out_dir, plots=plots, formats=formats)
 
+    def animate(self, path: str, *, speed: float = 1.0, fps: float = 20.0,
+                progress: bool | None = None) -> int:
+        """Write a 3D animation of this run to ``path`` (``.gif``, or ``.mp4`` with ffmpeg
+        on PATH): the vehicle at its recorded position, attitude and rotor tilts (world
+        NED drawn with altitude ``-z`` up) and the reference path. ``speed``: simulated
+        seconds per second of animation; ``fps``: frames per second. Returns the number
+        of frames, ``floor(T fps / speed) + 1`` for a run of ``T`` s
+        (``rotorlab.analysis.animate``)."""
+        from ..analysis.animate import animate_result
+
+        return animate_result(self, path, speed=speed, fps=fps, progress=progress)
+
 
 @dataclass
 class BatchResult(Recordings):

@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test fuzz results bench clean
+.PHONY: demo test chromium fuzz results bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,8 +22,23 @@ demo: $(VENV)/.installed
 	$(VENV)/bin/rotorlab run tilt-stabilize --out out/tilt-stabilize
 	$(VENV)/bin/rotorlab run smc-attitude --out out/smc-attitude
 
-test: $(VENV)/.installed-test
+test: $(VENV)/.installed-test chromium
 	$(PY) -m pytest
+
+# the report's browser test (tests/test_report.py) needs Chromium: Debian's package,
+# installed here when missing (as root: apt-get, about 2 minutes); nothing is done when it
+# is present, and where it cannot be installed the test is skipped and says why
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing Chromium from Debian's packages for the report's browser test ..."; \
+	    { DEBIAN_FRONTEND=noninteractive apt-get update -q && \
+	      DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; } >/dev/null \
+	      || echo "could not install Chromium: the report's browser test will be skipped"; \
+	  else \
+	    echo "Chromium is missing and installing it needs root and apt-get: the report's" \
+	         "browser test will be skipped"; \
+	  fi; }
 
 # the CLI fuzz test at 20,000 examples (the suite runs 1,000 with CI set, 200 without);
 # ROTORLAB_FUZZ_LOG=FILE records each example's exit code and first stderr line

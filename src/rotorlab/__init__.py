@@ -12,6 +12,7 @@ World NED, body FRD, Euler ZYX, SI units (``docs/conventions.md``).
 from __future__ import annotations
 
 from .analysis.animate import animate
+from .analysis.report import report
 from .control import CONTROLLERS, ControllerSpec, register_controller
 from .control.external import External
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
@@ -41,8 +42,8 @@ __all__ = [
     "OpenLoop", "Output", "REFERENCES", "ReferenceSpec", "RotorGeometry", "SMCConfig",
     "SMCGains", "Scenario", "ScheduledWrench", "Setpoint", "SimResult", "Status",
     "VehicleParams", "Wrench", "animate", "builtin_names", "closed_loop_poles",
-    "conventional_mixer", "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
-    "perturbed_params", "random_targets", "register_controller", "register_disturbance",
-    "register_reference", "simulate", "simulate_batch", "tilt_effectiveness",
-    "wrench_matrix",
+    "conventional_mixer", "load_preset", "load_scenario", "lqr_gain", "pack",
+    "pack_disturbances", "paper1_mixer", "perturbed_params", "random_targets",
+    "register_controller", "register_disturbance", "register_reference", "report",
+    "simulate", "simulate_batch", "tilt_effectiveness", "wrench_matrix",
 ]

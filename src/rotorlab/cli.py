@@ -1,4 +1,4 @@
-"""``rotorlab`` command line: list, run, params, design, bench, animate.
+"""``rotorlab`` command line: list, run, params, design, bench, animate, report.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
 ``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
@@ -235,6 +235,15 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .analysis.report import report
+
+    with _held_warnings():
+        path = report(args.out_dir, open_browser=args.open)
+    print(path)
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rotorlab`` command."""
     p = _Parser(prog="rotorlab", description="Model, control and simulate quadrotors "
@@ -278,6 +287,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--fps", type=float, default=20.0, metavar="N",
                    help="frames per second (default 20)")
     s.set_defaults(func=_cmd_animate)
+    s = sub.add_parser("report", help="one self-contained HTML page of a run's output folder")
+    s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "
+                   "--out)")
+    s.add_argument("--open", action="store_true", help="open the page in a web browser")
+    s.set_defaults(func=_cmd_report)
     return p
 
 

@@ -28,3 +28,5 @@ def test_readme_python_example_runs_and_does_what_it_says(tmp_path, monkeypatch,
     assert out[1].startswith("ok ") and float(out[1].split()[1]) < 1e-3   # your own PD
     assert 0.0 < float(out[2]) < 0.5                      # the nominal LQR on +-10 % mass
     assert (tmp_path / "out" / "python" / "trajectory.csv").is_file()
+    assert (tmp_path / "out" / "python" / "animation.gif").is_file()
+    assert (tmp_path / "out" / "python" / "report.html").is_file()

@@ -158,6 +158,20 @@ def test_a_run_into_an_animated_folder_replaces_the_animation(run_dir, capsys, t
     assert not (out / "animation.gif").exists()   # it showed the old run
 
 
+def test_a_failed_run_is_animated_up_to_its_failure(tmp_path, capsys):
+    out = tmp_path / "flip"
+    rc, _, err = call(capsys, "run", "tilt-stabilize", "--duration", "1", "--no-plots",
+                      "--set", "limits.flip_deg=5", "--out", str(out))
+    assert rc == 3, err
+    from rotorlab.analysis.rundir import load_run
+
+    t_end = float(load_run(out).t[-1])                # the failing step's time
+    assert 0.0 < t_end < 1.0
+    assert call(capsys, "animate", str(out))[0] == 0
+    with Image.open(out / "animation.gif") as im:
+        assert im.n_frames == math.floor(t_end * 20.0 + 1e-9) + 1
+
+
 def _ffmpeg() -> bool:
     from matplotlib.animation import FFMpegWriter
 

@@ -137,10 +137,9 @@ def animate_result(result: Any, path: str, *, speed: float = 1.0, fps: float = D
 
     t = result.t
     times = frame_times(float(t[0]), float(t[-1]), speed, fps)
-    # the recorded sample nearest to each frame's time
-    idx = np.clip(np.searchsorted(t, times), 1, max(len(t) - 1, 1))
-    idx = np.where(np.abs(t[idx - 1] - times) <= np.abs(t[idx] - times), idx - 1, idx)
-    idx = np.clip(idx, 0, len(t) - 1)
+    # the recorded sample nearest to each frame's time (samples are evenly spaced but for
+    # a failed run's last); a run of one sample gives one frame of it
+    idx = np.rint(np.interp(times, t, np.arange(len(t)))).astype(np.int64)
 
     geometry = result.scenario.vehicle.geometry
     pos, quat, tilt = result.position, result.quaternion, result.tilt

@@ -107,9 +107,11 @@ class Chromium:
                 return m.get("result", {})
             self.events.append(m)
 
-    def wait_for(self, method: str, timeout: float | None = None) -> dict[str, Any]:
-        """Wait for the first event ``method`` (already received or to come)."""
-        for e in self.events:
+    def wait_for(self, method: str, since: int = 0,
+                 timeout: float | None = None) -> dict[str, Any]:
+        """Wait for the first event ``method`` from ``events[since]`` on (already received
+        or to come)."""
+        for e in self.events[since:]:
             if e.get("method") == method:
                 return e
         deadline = time.monotonic() + (timeout or self.timeout)
@@ -122,8 +124,9 @@ class Chromium:
     # ------------------------------------------------------------------ page
     def open(self, url: str) -> None:
         """Navigate to ``url`` and wait for its load event."""
+        since = len(self.events)
         self.call("Page.navigate", session=True, url=url)
-        self.wait_for("Page.loadEventFired")
+        self.wait_for("Page.loadEventFired", since)
 
     def evaluate(self, expression: str) -> Any:
         """The value of a JavaScript expression in the page (promises awaited)."""

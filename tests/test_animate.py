@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -182,8 +184,15 @@ def _ffmpeg() -> bool:
 def test_mp4_with_ffmpeg(run_dir, capsys):
     rc, out, err = call(capsys, "animate", str(run_dir), "--format", "mp4", "--fps", "10")
     assert rc == 0, err
-    data = (run_dir / "animation.mp4").read_bytes()
+    path = run_dir / "animation.mp4"
+    data = path.read_bytes()
     assert data[4:8] == b"ftyp" and len(data) > 1000
+    if shutil.which("ffprobe"):   # ffmpeg's package brings it: count the frames
+        frames = subprocess.run(
+            ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0",
+             "-show_entries", "stream=nb_read_frames", "-of", "csv=p=0", str(path)],
+            capture_output=True, text=True, check=True).stdout.strip()
+        assert int(frames) == math.floor(DURATION * 10) + 1
 
 
 # ----------------------------------------------------------------------------- bad input
@@ -235,6 +244,7 @@ def test_mp4_without_ffmpeg_is_one_line_and_exit_2(run_dir, capsys, monkeypatch)
     from matplotlib.animation import FFMpegWriter
 
     monkeypatch.setattr(FFMpegWriter, "isAvailable", classmethod(lambda cls: False))
+    (run_dir / "animation.mp4").unlink(missing_ok=True)   # from the test with ffmpeg
     rc, _, err = call(capsys, "animate", str(run_dir), "--format", "mp4")
     line = _one_line(err)
     assert rc == 2 and "--format" in line and "ffmpeg" in line

@@ -24,6 +24,7 @@ import math
 import os
 import secrets
 import webbrowser
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
@@ -70,35 +71,36 @@ def _fmt(v: Any) -> str:
 
 
 def metrics_tables(metrics: dict[str, Any]) -> str:
-    """``metrics.json`` as HTML tables: one of its single values (key, value), and one per
-    group of its per-axis values (a row per axis, a column per key), units as in the
-    file (SI, ``_deg`` keys in degrees)."""
-    single = [(k, v) for k, v in metrics.items() if not isinstance(v, dict)]
-    groups: dict[str, dict[str, Any]] = {k: v for k, v in metrics.items()
-                                         if isinstance(v, dict)}
-    rows_of = {k: v for k, v in groups.items() if all(isinstance(x, dict) for x in v.values())}
-    per_axis = {k: v for k, v in groups.items() if k not in rows_of
-                and all(not isinstance(x, dict) for x in v.values())}
-    axes = {k: v for k, v in per_axis.items() if len(k) <= 5 and k.isidentifier()
-            and any(x is not None for x in v.values()) and k not in ("tracking",)}
-    others = {k: v for k, v in per_axis.items() if k not in axes}
+    """``metrics.json`` as HTML tables, units as in the file (SI: m and rad per axis,
+    ``_deg`` keys in degrees): its single values and its groups of single values as
+    key-value rows (``tracking.position_rmse_m``), and groups that share their keys with
+    another group (the per-axis ``x`` ... ``psi``) as one table, a row per group."""
+    scalar = {k: v for k, v in metrics.items() if not isinstance(v, dict)}
+    flat = {k: v for k, v in metrics.items() if isinstance(v, dict)
+            and not any(isinstance(x, dict) for x in v.values())}
+    shapes = Counter(tuple(v) for v in flat.values())
+    rows = dict(scalar)
+    tables: dict[tuple[str, ...], dict[str, dict[str, Any]]] = {}
+    for k, v in flat.items():
+        if shapes[tuple(v)] > 1:
+            tables.setdefault(tuple(v), {})[k] = v
+        else:
+            rows.update({f"{k}.{kk}": vv for kk, vv in v.items()})
+    deeper = {k: v for k, v in metrics.items() if isinstance(v, dict) and k not in flat}
+
+    def cell(v: Any, tag: str = "td") -> str:
+        return f"<{tag}>{html.escape(_fmt(v))}</{tag}>"
+
     out = ["<table class='metrics'><tbody>"]
-    out += [f"<tr><th>{html.escape(k)}</th><td>{html.escape(_fmt(v))}</td></tr>"
-            for k, v in single]
-    for k, v in others.items():
-        for kk, vv in v.items():
-            out.append(f"<tr><th>{html.escape(k)}.{html.escape(kk)}</th>"
-                       f"<td>{html.escape(_fmt(vv))}</td></tr>")
+    out += [f"<tr>{cell(k, 'th')}{cell(v)}</tr>" for k, v in rows.items()]
     out.append("</tbody></table>")
-    if axes:
-        cols = list(dict.fromkeys(c for v in axes.values() for c in v))
-        out.append("<table class='metrics axes'><thead><tr><th>axis</th>"
-                   + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr></thead><tbody>")
-        for k, v in axes.items():
-            out.append(f"<tr><th>{html.escape(k)}</th>" + "".join(
-                f"<td>{html.escape(_fmt(v.get(c)))}</td>" for c in cols) + "</tr>")
+    for cols, groups in tables.items():
+        out.append("<table class='metrics'><thead><tr><th></th>"
+                   + "".join(cell(c, "th") for c in cols) + "</tr></thead><tbody>")
+        out += [f"<tr>{cell(k, 'th')}" + "".join(cell(v[c]) for c in cols) + "</tr>"
+                for k, v in groups.items()]
         out.append("</tbody></table>")
-    for k, v in rows_of.items():
+    for k, v in deeper.items():
         out.append(f"<h3>{html.escape(k)}</h3><pre>{html.escape(json.dumps(v, indent=1))}</pre>")
     return "\n".join(out)
 
@@ -168,7 +170,10 @@ def _run_page(out_dir: str) -> Page:
     metrics = read_metrics(out_dir)
     toml = Path(out_dir, "scenario.toml").read_text(encoding="utf-8")
     status = f"{metrics.get('status', res.status.label)}: {metrics.get('message', '')}"
-    sections = [("Metrics", metrics_tables(metrics)),
+    units = ("<p>As in <code>metrics.json</code>: SI units, the per-axis errors in m for x, "
+             "y, z and in rad for phi, theta, psi; keys ending in <code>_deg</code> in "
+             "degrees.</p>")
+    sections = [("Metrics", units + metrics_tables(metrics)),
                 ("Scenario", f"<pre class='scenario'>{html.escape(toml)}</pre>")]
     return Page(f"rotorlab report: {res.scenario.name}", status, sections,
                 figures(res, allocation=True))

@@ -59,6 +59,16 @@ def test_drawn_on_a_terminal_between_kernel_chunks(monkeypatch, kernel_calls, ca
     assert res.ok and res.steps == sc.n_steps
 
 
+def test_the_bar_is_one_short_line_whatever_the_scenario_is_named(monkeypatch):
+    monkeypatch.setattr(progress, "DELAY", 0.0)
+    term = Terminal()
+    monkeypatch.setattr("sys.stderr", term)
+    rl.simulate(rl.load_scenario("smc-attitude", duration=0.1), name="a\nb\x1b[2J" * 50)
+    text = term.getvalue()
+    assert "a\\nb\\x1b" in text and "\n" not in text and "\x1b" not in text, text
+    assert max(len(part) for part in text.split("\r")) < 120
+
+
 def test_a_short_run_shows_no_bar_even_on_a_terminal(monkeypatch):
     term = Terminal()
     monkeypatch.setattr("sys.stderr", term)

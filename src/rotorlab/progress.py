@@ -43,7 +43,10 @@ def progress_bar(total: int, desc: str, unit: str,
         return
     from tqdm import tqdm
 
-    bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, delay=DELAY,
+    from .errors import shorten
+
+    # a scenario's name may be long or hold control characters: one short line
+    bar = tqdm(total=total, desc=shorten(desc, 40), unit=unit, file=sys.stderr, delay=DELAY,
                leave=False, dynamic_ncols=True)
 
     def show(done: int) -> None:

@@ -9,10 +9,10 @@ step of every vehicle.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Any, Callable
 
-import numba
 import numpy as np
 
 from .. import layout as L
@@ -86,8 +86,10 @@ class PreparedBatch:
         else:
             with progress_bar(n, "batch", "vehicle", progress) as show:
                 # with a bar, the batch is flown a slice of vehicles at a time (about 20
-                # kernel calls, each a whole number of groups for every thread)
-                per = L.LANES * max(1, numba.get_num_threads())
+                # kernel calls, each a whole number of groups for every core: numba's
+                # default thread count; numba is not imported here, so that this module
+                # stays out of the kernel cache key, see rotorlab._jit)
+                per = L.LANES * (os.cpu_count() or 1)
                 chunk = max(n, 1) if show is None else max(per, -(-n // 20 // per) * per)
                 for a in range(0, max(n, 1), chunk):
                     b = min(a + chunk, n)

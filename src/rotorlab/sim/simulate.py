@@ -18,11 +18,11 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import layout as L
-from ..progress import progress_bar
 from ..control.base import CONTROLLERS
 from ..control.external import External
 from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
                       LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM)
+from ..progress import progress_bar
 from ..references.base import REFERENCES
 from ..scenarios.objects import Scenario, default_position_error
 from .closed_loop import check_batch_arrays, new_group, run_group

@@ -11,6 +11,8 @@ World NED, body FRD, Euler ZYX, SI units (``docs/conventions.md``).
 
 from __future__ import annotations
 
+from .analysis.animate import animate
+from .analysis.report import report
 from .control import CONTROLLERS, ControllerSpec, register_controller
 from .control.external import External
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
@@ -35,15 +37,15 @@ from .sim.simulate import simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle",
-    "ConfigError", "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External",
-    "Helix", "Initial", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions",
-    "MotorParams", "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES",
-    "ReferenceSpec", "RotorGeometry", "SMCConfig", "SMCGains", "Scenario",
-    "ScheduledWrench", "Setpoint", "SimResult", "Status", "VehicleParams", "Wrench",
-    "builtin_names", "closed_loop_poles", "conventional_mixer", "linearize",
-    "linearize_closed_loop", "load_preset", "load_scenario", "lqr_gain", "pack",
-    "pack_disturbances", "paper1_mixer", "perturbed_params", "random_targets",
-    "register_controller", "register_disturbance", "register_reference", "simulate",
-    "simulate_batch", "tilt_effectiveness", "trim", "wrench_matrix",
+    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
+    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
+    "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
+    "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
+    "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
+    "SimResult", "Status", "VehicleParams", "Wrench", "animate", "builtin_names",
+    "closed_loop_poles", "conventional_mixer", "linearize", "linearize_closed_loop",
+    "load_preset", "load_scenario", "lqr_gain", "pack", "pack_disturbances", "paper1_mixer",
+    "perturbed_params", "random_targets", "register_controller", "register_disturbance",
+    "register_reference", "report", "simulate", "simulate_batch", "tilt_effectiveness",
+    "trim", "wrench_matrix",
 ]

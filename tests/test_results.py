@@ -469,6 +469,12 @@ def test_run_writes_the_trajectory_in_every_format_asked_and_each_reads_back_the
         n2, t2 = read_table(out / f"trajectory.{fmt}")
         assert len(n2) == len(names)
         np.testing.assert_array_equal(t2, table)
+    # a later run into the folder, in other formats, replaces the whole set
+    rc = cli.main(["run", "tilt-stabilize", "--duration", "0.1", "--no-plots", "--out",
+                   str(out), "--formats", "npz"])
+    assert rc == 0, capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml",
+                                                     "trajectory.npz"]
     rc = cli.main(["run", "tilt-stabilize", "--out", str(tmp_path / "p"), "--formats", "xls"])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and "xls" in err

@@ -42,6 +42,10 @@ from .metrics import compute_metrics
 OUTPUT_FILES = ("trajectory.csv", "metrics.json", "scenario.toml")
 """The files of every run (figures are ``*.png`` beside them)."""
 
+TABLE_FILES = tuple(f"trajectory.{fmt}" for fmt in FORMATS)
+"""The trajectory in each format ``--formats`` can ask for: a run's own files too, so that a
+later run into the folder, in whatever formats, replaces them with the rest."""
+
 DERIVED_FILES = ("animation.gif", "animation.mp4", "report.html")
 """Files that ``rotorlab animate`` and ``rotorlab report`` add to a run's folder; a run
 into the folder replaces them with the rest."""
@@ -58,8 +62,8 @@ _TEMP = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-[0-9a-f]{8}")
 
 
 def _is_output_file(entry: os.DirEntry[str]) -> bool:
-    return ((entry.name in OUTPUT_FILES or entry.name in DERIVED_FILES
-             or entry.name.endswith(".png"))
+    return ((entry.name in OUTPUT_FILES or entry.name in TABLE_FILES
+             or entry.name in DERIVED_FILES or entry.name.endswith(".png"))
             and entry.is_file(follow_symlinks=False))
 
 

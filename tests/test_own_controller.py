@@ -87,12 +87,33 @@ def test_a_nonfinite_command_fails_its_own_vehicle_only():
     np.testing.assert_array_equal(out.final_state[0], out.final_state[2])
 
 
+@pytest.mark.parametrize("bad", [np.inf, -np.inf, np.nan])
+def test_an_infinite_command_fails_as_nonfinite_rather_than_being_clipped(bad):
+    # an infinite rotor speed was clipped to rotor_speed_max and the run reported "ok"
+    hover = PAPER2.hover_rotor_speed
+    for cmd in (rl.Actuators(rotor_speed=[hover, hover, bad, hover]),
+                rl.Actuators(rotor_speed=[hover] * 4, tilt=[0.0, bad, 0.0, 0.0]),
+                np.array([hover] * 4 + [0.0, 0.0, 0.0, bad])):
+        res = rl.simulate(PAPER2, lambda t, obs, cmd=cmd: cmd, REF, duration=0.1,
+                          control_rate=100.0)
+        assert res.status is rl.Status.NONFINITE, (cmd, res.status)
+
+
 @pytest.mark.parametrize("cmd, single, match", [
     (np.zeros(7), True, r"\(8,\)"),
     (np.zeros((2, 8)), True, r"\(8,\)"),
     (rl.Wrench(force=np.zeros(2), moment=np.zeros(3)), True, "Wrench.force"),
     (rl.Actuators(rotor_speed=np.zeros((4, 4))), False, r"\(3, 4\)"),
     ("hover please", True, "Actuators"),
+    (None, True, "NoneType"),
+    # not numbers: numpy would read "1" as 1, True as 1, 1 + 2j as 1 and None as NaN
+    (np.full(8, "300"), True, "real numbers"),
+    (np.ones(8, dtype=bool), True, "real numbers"),
+    (np.full(8, 300 + 1j), True, "real numbers"),
+    (np.array([None] * 8), True, "real numbers"),
+    ([[300.0] * 4, [0.0] * 3], True, "real numbers"),
+    (rl.Actuators(rotor_speed="abcd"), True, "Actuators.rotor_speed must hold real numbers"),
+    (rl.Wrench(force=[0.0, 0.0, 1j], moment=np.zeros(3)), True, "Wrench.force must hold"),
 ])
 def test_a_command_of_the_wrong_shape_or_type_is_one_clear_value_error(cmd, single, match):
     with pytest.raises(ValueError, match=match):

@@ -182,18 +182,39 @@ def observation(ga: GroupArrays, t: float, single: bool) -> Observation:
         live=live[0] if single else live)
 
 
+def _numbers(a: Any) -> np.ndarray | None:
+    """``a`` as an array when it holds real numbers (integers or floats), else ``None``:
+    booleans, complex numbers, strings, ``None`` and ragged nests of lists are not a
+    command (``np.asarray(..., dtype=float)`` would turn ``"1"`` into 1, ``True`` into 1,
+    ``1 + 2j`` into 1 and ``None`` into NaN)."""
+    try:
+        b = np.asarray(a)
+    except (TypeError, ValueError):     # a ragged nest of lists
+        return None
+    return b if b.dtype.kind in "iuf" else None
+
+
 def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
     """``(n, NCIN)``: a command as the controller-input rows (values, then the mode:
-    0 actuators, 1 wrench); a ``ValueError`` naming the expected shapes otherwise."""
+    0 actuators, 1 wrench); a ``ValueError`` naming the expected shapes otherwise.
+
+    A vehicle whose command holds a non-finite value (NaN or +-inf) gets NaN in all its
+    values, so that it fails with status ``nonfinite`` (an infinite rotor speed would
+    otherwise be clipped to the limit and fly on as if it had been asked for)."""
     lead = () if single else (n,)
     out = np.zeros((n, L.NCIN))
 
     def arr(a: Any, width: int, what: str) -> np.ndarray:
-        b = np.asarray(a, dtype=np.float64)
+        b = _numbers(a)
+        if b is None:
+            got = (f"an array of {np.asarray(a).dtype}" if isinstance(a, np.ndarray)
+                   else type(a).__name__)
+            raise ValueError(f"controller command: {what} must hold real numbers of shape "
+                             f"{lead + (width,)}, got {got}")
         if b.shape != lead + (width,):
             raise ValueError(f"controller command: {what} must have shape "
                              f"{lead + (width,)}, got {b.shape}")
-        return b.reshape(n, width)
+        return b.astype(np.float64).reshape(n, width)
 
     if isinstance(cmd, Wrench):
         out[:, 0:3] = arr(cmd.force, 3, "Wrench.force")
@@ -205,15 +226,13 @@ def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
         if cmd.tilt is not None:
             out[:, L.CMD_TILT0:L.CMD_TILT0 + L.NROTORS] = arr(cmd.tilt, L.NROTORS,
                                                               "Actuators.tilt")
+    elif _numbers(cmd) is None:
+        raise ValueError("controller command: return rotorlab.Actuators, rotorlab.Wrench "
+                         f"or an array of {L.NU} real numbers, got {type(cmd).__name__}")
     else:
-        try:
-            out[:, 0:L.NU] = arr(cmd, L.NU, "an actuator command array")
-        except (TypeError, ValueError) as e:
-            if isinstance(e, ValueError) and "shape" in str(e):
-                raise
-            raise ValueError("controller command: return rotorlab.Actuators, "
-                             f"rotorlab.Wrench or an array of {L.NU}, got "
-                             f"{type(cmd).__name__}") from None
+        out[:, 0:L.NU] = arr(cmd, L.NU, "an actuator command array")
+    bad = ~np.all(np.isfinite(out[:, :MODE_ROW]), axis=1)
+    out[bad, :MODE_ROW] = np.nan
     return out
 
 

@@ -25,6 +25,9 @@ from rotorlab.errors import ConfigError
 from rotorlab.geometry import RotorGeometry
 from rotorlab.params import (ModelOptions, MotorParams, VehicleParams, load_preset, pack,
                              preset_names, vehicle_from_dict, vehicle_to_dict)
+from rotorlab.disturbances import ScheduledWrench
+from rotorlab.references import Setpoint
+from rotorlab.scenarios.objects import Scenario
 from rotorlab.scenarios.scenario import load_scenario
 from rotorlab.sim.batch import perturbed_params
 
@@ -106,6 +109,19 @@ BAD: list[tuple[str, Callable[[], Any], str, str, str]] = [
      "shape"),
     ("lqr-feedforward-int", lambda: LQRConfig(feedforward=1), "LQRConfig", "feedforward",
      "True or False"),
+    # a set iterates in hash order: {3.0, -4.0, 2.0} is not the position (3, -4, 2)
+    ("lqr-q-set", lambda: LQRConfig(q_position={1.0, 2.0, 3.0, 4.0, 5.0, 6.0}), "LQRConfig",
+     "q_position", "no order"),
+    ("setpoint-position-set", lambda: Setpoint(position={3.0, -4.0, 2.0}), "Setpoint",
+     "position", "no order"),
+    # one disturbance where a sequence of them belongs was a bare TypeError
+    ("scenario-one-disturbance", lambda: Scenario(
+        vehicle=P2, controller=LQRConfig(), reference=Setpoint(),
+        disturbances=ScheduledWrench(force=(0.0, 1.0, 0.0))), "Scenario", "disturbances",
+     "list or tuple"),
+    ("scenario-disturbances-none", lambda: Scenario(
+        vehicle=P2, controller=LQRConfig(), reference=Setpoint(), disturbances=None),
+     "Scenario", "disturbances", "list or tuple"),
     # VehicleParams
     ("mass-negative", lambda: P2.with_values(mass=-1), "VehicleParams", "mass",
      "must be positive, got -1"),

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Set
 from typing import Any
 
 import numpy as np
@@ -113,7 +113,11 @@ def instance(source: str, key: str, value: Any, cls: type | tuple[type, ...],
 def vector(source: str, key: str, value: Any, n: int, *, positive: bool = False,
            nonneg: bool = False) -> tuple[float, ...]:
     """A sequence (tuple, list, 1-D array) of exactly ``n`` finite numbers as a tuple of
-    ``float``; entry ``i`` is named ``key[i]`` when it is wrong."""
+    ``float``; entry ``i`` is named ``key[i]`` when it is wrong. A set is refused: it
+    iterates in hash order, not in the order its numbers were written."""
+    if isinstance(value, Set):      # its order is not the order it was written in
+        raise ConfigError(source, key, f"must be a sequence of {n} numbers in order, got a "
+                                       f"{type(value).__name__}, which has no order")
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
         raise ConfigError(source, key, f"must be a sequence of {n} numbers, got {show(value)}")
     if isinstance(value, np.ndarray) and value.ndim != 1:

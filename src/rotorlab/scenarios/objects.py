@@ -267,8 +267,10 @@ class Scenario:
         if spec.check is not None:
             spec.check(self.controller, self.vehicle)
         reference_spec(self.reference)
-        dist = tuple(self.disturbances) if not isinstance(self.disturbances, tuple) else (
-            self.disturbances)
+        if not isinstance(self.disturbances, (list, tuple)):
+            raise ConfigError(n, "disturbances", "must be a list or tuple of disturbance "
+                              f"configs, got {type(self.disturbances).__name__}")
+        dist = tuple(self.disturbances)
         object.__setattr__(self, "disturbances", dist)
         pack_disturbances(dist, n)
         if self.model.rotor_model == "dc_motor" and self.vehicle.motor is None:

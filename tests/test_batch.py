@@ -189,6 +189,14 @@ def test_failing_vehicles_leave_their_group_and_each_vehicle_matches_its_own_run
         X0[b, L.PX] = np.nan
     for b in (5, L.LANES + 4):
         X0[b, L.QW:L.QZ + 1] = [math.cos(math.radians(85)), math.sin(math.radians(85)), 0, 0]
+
+    def simulate_batch(sc, n=None, *, x0, **kw):
+        # simulate_batch refuses a NaN initial state; the kernel is handed one here to
+        # fail those vehicles at once
+        job = prepare_batch(sc, len(x0), **kw)
+        job.X0[:] = x0
+        return job.run()
+
     batch = simulate_batch(sc, x0=X0, references=R, record="full")
     assert set(batch.status[[3, L.LANES + 2]]) == {1} and set(batch.status[[5, L.LANES + 4]]) == {3}
     assert np.sum(batch.ok) == n - 4
@@ -251,3 +259,70 @@ def test_a_group_mixing_actuator_models_and_kinematics_gives_each_vehicle_its_ow
     same = simulate_batch(sc, params=P, references=R_same)
     for b in (1, 2, 4):
         assert np.abs(same.final_state[b] - same.final_state[0]).max() > 1e-9
+
+
+def _bad_batch_inputs():
+    sc = load_scenario("tilt-stabilize", duration=0.01)
+    P = np.tile(sc.params, (3, 1))
+    X = np.tile(sc.x0, (3, 1))
+
+    def with_(a, row, col, value):
+        a = a.copy()
+        a[row, col] = value
+        return a
+
+    rng = np.random.default_rng(0)
+    return sc, [
+        # argument checks: each was a bare numpy error, or (n=True) a batch of one
+        ("n-negative", dict(n=-1), "n", "negative"),
+        ("n-float", dict(n=2.5), "n", "integer"),
+        ("n-bool", dict(n=True), "n", "integer"),
+        ("sample-every-zero", dict(n=2, record="full", sample_every=0), "sample_every",
+         "at least 1"),
+        ("sample-every-float", dict(n=2, record="full", sample_every=2.5), "sample_every",
+         "integer"),
+        # per-vehicle arrays: these flew, most of them reported "ok"
+        ("params-negative-mass", dict(params=with_(P, 1, L.P_MASS, -1.38)),
+         "params[1, mass]", "positive"),
+        ("params-inf-inertia", dict(params=with_(P, 2, L.P_IZZ, np.inf)),
+         "params[2, izz]", "finite"),
+        ("params-complex", dict(params=P.astype(complex)), "params", "real numbers"),
+        ("x0-nan", dict(x0=with_(X, 0, L.VY, np.nan)), "x0[0, vy]", "finite"),
+        ("x0-quaternion", dict(x0=with_(X, 1, L.QW, 5.0)), "x0[1, quaternion]", "unit"),
+        ("x0-rotor-speed", dict(x0=with_(X, 2, L.ROTOR0, 1e5)), "x0[2, rotor_speed]",
+         "rotor_speed_max"),
+        ("references-inf", dict(references=with_(np.tile(sc.reference_params, (3, 1)), 0,
+                                                 L.RP_POS0, np.inf)),
+         "references[0, 0]", "finite"),
+        ("disturbances-nan", dict(n=3, disturbances=np.full((3, L.NDP), np.nan)),
+         "disturbances[0, 0]", "number"),
+    ], [
+        (lambda: perturbed_params(sc, 2, 0, mass=0.1), "perturbed_params", "rng"),
+        (lambda: random_targets(sc, 2, rng, position_spread=np.nan), "random_targets",
+         "position_spread"),
+        (lambda: random_targets(sc.vehicle, 2, rng), "random_targets", "scenario"),
+    ]
+
+
+_SC, _BATCH_BAD, _DRAW_BAD = _bad_batch_inputs()
+
+
+@pytest.mark.parametrize("kw, key, word", [b[1:] for b in _BATCH_BAD],
+                         ids=[b[0] for b in _BATCH_BAD])
+def test_bad_batch_arguments_and_arrays_are_one_config_error_naming_the_entry(kw, key, word):
+    from rotorlab.errors import ConfigError
+
+    kw = dict(kw)
+    with pytest.raises(ConfigError) as info:
+        prepare_batch(_SC, kw.pop("n", None), **kw)
+    assert (info.value.source, info.value.key) == ("simulate_batch", key), str(info.value)
+    assert word in info.value.problem, str(info.value)
+
+
+@pytest.mark.parametrize("build, source, key", _DRAW_BAD)
+def test_the_batch_helpers_check_their_arguments(build, source, key):
+    from rotorlab.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:
+        build()
+    assert (info.value.source, info.value.key) == (source, key), str(info.value)

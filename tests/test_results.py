@@ -20,7 +20,7 @@ from rotorlab.analysis import formats
 from rotorlab.analysis.metrics import compute_metrics
 from rotorlab.frames import quat_to_euler
 from rotorlab.scenarios.scenario import load_scenario
-from rotorlab.sim.batch import random_targets, simulate_batch
+from rotorlab.sim.batch import prepare_batch, random_targets, simulate_batch
 from rotorlab.sim.closed_loop import LIM_SUMMARY_EVERY
 from rotorlab.sim.results import AUX_NAMES, BatchResult, SimResult, Status
 from rotorlab.sim.simulate import limits_vector, simulate
@@ -275,6 +275,14 @@ def test_write_table_refuses_tables_it_could_not_give_back(names, table, match, 
 # ----------------------------------------------------------------------------- batches
 
 
+def _batch_from(sc, X0, record):
+    """The batch of initial states ``X0`` handed to the kernel as they are: simulate_batch
+    refuses a NaN initial state, which fails its vehicle at once here."""
+    job = prepare_batch(sc, len(X0), record=record)
+    job.X0[:] = X0
+    return job.run()
+
+
 @pytest.fixture(scope="module")
 def failing_batch():
     """Four vehicles of tilt-stabilize: 0 and 3 nominal, 1 with a NaN initial position
@@ -284,7 +292,7 @@ def failing_batch():
     X0 = np.tile(sc.x0, (4, 1))
     X0[1, L.STATE_NAMES.index("x")] = np.nan
     X0[2] = flip.x0
-    return sc, flip, X0, simulate_batch(sc, x0=X0, record="full")
+    return sc, flip, X0, _batch_from(sc, X0, "full")
 
 
 def test_failed_vehicles_are_nan_after_their_last_sample_and_not_ok(failing_batch):
@@ -342,7 +350,7 @@ def test_final_reference_is_the_last_recorded_reference_also_without_a_recording
     sc, _, X0, b = failing_batch
     last = np.array([b.r[v, k - 1] for v, k in enumerate(b.n_recorded)])
     np.testing.assert_array_equal(b.final_reference, last)
-    summary_only = simulate_batch(sc, x0=X0, record="summary")
+    summary_only = _batch_from(sc, X0, "summary")
     np.testing.assert_array_equal(summary_only.final_reference, b.final_reference)
     np.testing.assert_array_equal(b.references, np.tile(sc.reference_params, (4, 1)))
     pos = _by_name(b.final_state, L.STATE_NAMES, STATE_GROUPS["position"])

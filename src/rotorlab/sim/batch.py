@@ -9,6 +9,7 @@ step of every vehicle.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -28,16 +29,72 @@ from .results import BatchResult, reference_at
 from .simulate import limits_vector, make_scenario
 
 
+_SRC = "simulate_batch"
+
+
 def _rows(a: np.ndarray | None, default: np.ndarray, n: int, width: int,
-          name: str) -> np.ndarray:
+          name: str, names: tuple[str, ...] = (), *, allow_inf: bool = False) -> np.ndarray:
+    """``(n, width)`` float64 rows of a per-vehicle array (a 1-D one is every vehicle's);
+    an array that does not hold real numbers, or holds NaN (or, unless ``allow_inf``, an
+    infinity: a disturbance's ``t_end`` may be ``inf``), is a ``ConfigError`` naming the
+    first bad entry, ``name[vehicle, column]``."""
     if a is None:
         return np.tile(default, (n, 1))
-    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(a)
+    if b.dtype.kind not in "iuf":   # np.asarray(dtype=float) would read "1", True, 1+2j
+        raise ConfigError(_SRC, name, f"must hold real numbers, got an array of {b.dtype}")
+    a = b.astype(np.float64)
     if a.ndim == 1:
         a = np.tile(a, (n, 1))
     if a.shape != (n, width):
         raise ValueError(f"{name} must have shape ({n}, {width}), got {a.shape}")
+    bad = np.isnan(a) if allow_inf else ~np.isfinite(a)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        col = names[j] if j < len(names) else str(j)
+        raise ConfigError(_SRC, f"{name}[{i}, {col}]", "must be " + (
+            "a number" if allow_inf else "finite") + f", got {V.show(a[i, j])}")
     return np.ascontiguousarray(a)
+
+
+def _check_params(P: np.ndarray) -> None:
+    """Each vehicle's packed parameters obey what ``VehicleParams`` checks (a negative mass
+    or inertia flew without complaint); ``ConfigError`` on the first one that does not."""
+    from ..params import VEHICLE_NON_NEGATIVE, VEHICLE_POSITIVE
+
+    names = L.PARAM_NAMES
+    for key in VEHICLE_POSITIVE + VEHICLE_NON_NEGATIVE + ("arm_length",):
+        j = names.index(key)
+        positive = key not in VEHICLE_NON_NEGATIVE
+        col = P[:, j]
+        bad = np.flatnonzero(col <= 0.0 if positive else col < 0.0)
+        if key == "tilt_max":
+            bad = np.union1d(bad, np.flatnonzero(col >= math.pi / 2))
+        if len(bad):
+            i = int(bad[0])
+            V.real(_SRC, f"params[{i}, {key}]", col[i], positive=positive,
+                   nonneg=not positive, below=math.pi / 2 if key == "tilt_max" else None,
+                   below_text="pi/2 rad (90 deg)")
+
+
+def _check_states(X: np.ndarray, P: np.ndarray) -> None:
+    """Each vehicle's initial state has a unit quaternion and its rotor speeds and tilts
+    within that vehicle's limits, as ``Initial`` requires of a single run."""
+    q = np.linalg.norm(X[:, L.QW:L.QZ + 1], axis=1)
+    nmax, amax = P[:, L.P_NMAX:L.P_NMAX + 1], P[:, L.P_TILT_MAX:L.P_TILT_MAX + 1]
+    n = X[:, L.ROTOR0:L.ROTOR0 + L.NROTORS]
+    a = X[:, L.TILT0:L.TILT0 + L.NROTORS]
+    for bad, key, what in (
+            (np.abs(q - 1.0) > 1e-6, "quaternion", "must be a unit quaternion"),
+            (np.any((n < 0.0) | (n > nmax), axis=1), "rotor_speed",
+             "must lie in [0, that vehicle's rotor_speed_max]"),
+            (np.any(np.abs(a) > amax + 1e-12, axis=1), "tilt",
+             "must lie within that vehicle's tilt_max")):
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            sl = L.STATE[key].slice
+            raise ConfigError(_SRC, f"x0[{i}, {key}]", f"{what}, got "
+                              f"{np.array2string(X[i, sl], precision=6)}")
 
 
 @dataclass
@@ -115,6 +172,10 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
                   record: str = "summary", sample_every: int | None = None,
                   **parts: Any) -> PreparedBatch:
     """The arrays of :func:`simulate_batch` (same arguments), without running."""
+    if n is not None:
+        n = V.integer(_SRC, "n", n, nonneg=True)
+    if sample_every is not None and V.integer(_SRC, "sample_every", sample_every) < 1:
+        raise ConfigError(_SRC, "sample_every", f"must be at least 1, got {sample_every}")
     if n is None:
         for a in (x0, params, references, disturbances):
             if a is not None and np.ndim(a) == 2:
@@ -126,10 +187,13 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
         raise ValueError(f"record must be 'summary' or 'full', got {record!r}")
     sc, fn = make_scenario(scenario, controller, reference, **parts)
     P0 = sc.params
-    X = _rows(x0, sc.x0, n, L.NX, "x0")
-    P = derive(_rows(params, P0, n, L.NP, "params").copy())   # never change the caller's
+    X = _rows(x0, sc.x0, n, L.NX, "x0", L.STATE_NAMES)
+    P = derive(_rows(params, P0, n, L.NP, "params",
+                     L.PARAM_NAMES).copy())   # never change the caller's
     R = _rows(references, sc.reference_params, n, NRP, "references")
-    D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances")
+    D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances", allow_inf=True)
+    _check_params(P)
+    _check_states(X, P)
     if redesign:
         C = np.stack([sc.controller_vector(p) for p in P])
     else:
@@ -168,11 +232,23 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
         record: ``"summary"`` (final states and summary only) or ``"full"``.
         sample_every: plant steps per recorded sample with ``record="full"`` (default: the
             scenario's).
+
+    The per-vehicle arrays are checked before the run, as the objects of a single run
+    check themselves: real numbers, no NaN (no infinity but a disturbance's ``t_end``),
+    each vehicle's parameters as ``VehicleParams`` requires them, a unit quaternion and
+    rotor speeds and tilts within that vehicle's limits; else ``ConfigError("simulate_batch",
+    "x0[3, quaternion]", ...)`` naming the first bad entry.
     """
     return prepare_batch(scenario, n, controller=controller, reference=reference, x0=x0,
                          params=params, references=references, disturbances=disturbances,
                          redesign=redesign, record=record, sample_every=sample_every,
                          **parts).run()
+
+
+def _check_draw(src: str, scenario: Any, rng: Any) -> None:
+    V.instance(src, "scenario", scenario, Scenario, "a Scenario")
+    V.instance(src, "rng", rng, np.random.Generator,
+               "a numpy.random.Generator (np.random.default_rng(seed))")
 
 
 def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
@@ -188,6 +264,7 @@ def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
     ...)``, before any number is drawn.
     """
     src = "perturbed_params"
+    _check_draw(src, scenario, rng)
     n = V.integer(src, "n", n, nonneg=True)
     spreads = {"mass": mass, "inertia": inertia, "arm_length": arm_length, "k_f": k_f,
                "k_m": k_m}
@@ -217,6 +294,11 @@ def random_targets(scenario: Scenario, n: int, rng: np.random.Generator, *,
     """``(n, NRP)`` references of the scenario with the target position moved uniformly by up
     to ``position_spread`` m per axis and the target attitude by up to ``attitude_spread``
     rad."""
+    src = "random_targets"
+    _check_draw(src, scenario, rng)
+    n = V.integer(src, "n", n, nonneg=True)
+    position_spread = V.real(src, "position_spread", position_spread, nonneg=True)
+    attitude_spread = V.real(src, "attitude_spread", attitude_spread, nonneg=True)
     R = np.tile(scenario.reference_params, (n, 1))
     R[:, 0:3] += rng.uniform(-position_spread, position_spread, (n, 3))
     if attitude_spread:

@@ -112,12 +112,29 @@ def test_an_infinite_command_fails_as_nonfinite_rather_than_being_clipped(bad):
     (np.full(8, 300 + 1j), True, "real numbers"),
     (np.array([None] * 8), True, "real numbers"),
     ([[300.0] * 4, [0.0] * 3], True, "real numbers"),
-    (rl.Actuators(rotor_speed="abcd"), True, "Actuators.rotor_speed must hold real numbers"),
-    (rl.Wrench(force=[0.0, 0.0, 1j], moment=np.zeros(3)), True, "Wrench.force must hold"),
+    (rl.Actuators(rotor_speed="abcd"), True, "Actuators.rotor_speed: must hold real numbers"),
+    (rl.Wrench(force=[0.0, 0.0, 1j], moment=np.zeros(3)), True, "Wrench.force: must hold"),
 ])
 def test_a_command_of_the_wrong_shape_or_type_is_one_clear_value_error(cmd, single, match):
     with pytest.raises(ValueError, match=match):
         command_rows(cmd, 1 if single else 3, single)
+
+
+def test_a_bad_command_from_an_entry_point_is_bad_input_exit_2_not_an_internal_error(
+        tmp_path, capsys, monkeypatch):
+    # it was "rotorlab: internal error: ValueError: ... (please report this ...)", exit 1
+    from rotorlab.cli import main
+
+    (tmp_path / "bad_ctl.py").write_text("def ctl(t, obs):\n    return 'hover'\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sc = tmp_path / "s.toml"
+    sc.write_text('name = "s"\nvehicle = "paper2"\nduration = 0.1\n'
+                  '[controller]\ntype = "external"\nentry_point = "bad_ctl:ctl"\n'
+                  '[reference]\ntype = "setpoint"\n')
+    assert main(["run", str(sc), "--no-plots", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "internal error" not in err, err
+    assert err.startswith("rotorlab: controller command: type: return rotorlab.Actuators"), err
 
 
 def test_reset_is_called_before_each_run_and_state_lives_in_the_object():

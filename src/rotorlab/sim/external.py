@@ -194,9 +194,15 @@ def _numbers(a: Any) -> np.ndarray | None:
     return b if b.dtype.kind in "iuf" else None
 
 
+_COMMAND = "controller command"
+"""The source of a ``ConfigError`` about what a Python controller returned."""
+
+
 def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
     """``(n, NCIN)``: a command as the controller-input rows (values, then the mode:
-    0 actuators, 1 wrench); a ``ValueError`` naming the expected shapes otherwise.
+    0 actuators, 1 wrench); otherwise a ``ConfigError`` (a ``ValueError``) naming the
+    expected shapes: a command that is not one is bad input of the user's controller, and
+    the command line reports it as such (exit code 2), not as an internal error.
 
     A vehicle whose command holds a non-finite value (NaN or +-inf) gets NaN in all its
     values, so that it fails with status ``nonfinite`` (an infinite rotor speed would
@@ -209,11 +215,11 @@ def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
         if b is None:
             got = (f"an array of {np.asarray(a).dtype}" if isinstance(a, np.ndarray)
                    else type(a).__name__)
-            raise ValueError(f"controller command: {what} must hold real numbers of shape "
-                             f"{lead + (width,)}, got {got}")
+            raise ConfigError(_COMMAND, what, f"must hold real numbers of shape "
+                              f"{lead + (width,)}, got {got}")
         if b.shape != lead + (width,):
-            raise ValueError(f"controller command: {what} must have shape "
-                             f"{lead + (width,)}, got {b.shape}")
+            raise ConfigError(_COMMAND, what, f"must have shape {lead + (width,)}, "
+                              f"got {b.shape}")
         return b.astype(np.float64).reshape(n, width)
 
     if isinstance(cmd, Wrench):
@@ -227,8 +233,8 @@ def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
             out[:, L.CMD_TILT0:L.CMD_TILT0 + L.NROTORS] = arr(cmd.tilt, L.NROTORS,
                                                               "Actuators.tilt")
     elif _numbers(cmd) is None:
-        raise ValueError("controller command: return rotorlab.Actuators, rotorlab.Wrench "
-                         f"or an array of {L.NU} real numbers, got {type(cmd).__name__}")
+        raise ConfigError(_COMMAND, "type", "return rotorlab.Actuators, rotorlab.Wrench or "
+                          f"an array of {L.NU} real numbers, got {type(cmd).__name__}")
     else:
         out[:, 0:L.NU] = arr(cmd, L.NU, "an actuator command array")
     bad = ~np.all(np.isfinite(out[:, :MODE_ROW]), axis=1)

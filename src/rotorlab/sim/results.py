@@ -187,7 +187,7 @@ class Recordings:
     def body_rates(self) -> np.ndarray:
         """``(n, 3)`` (batch ``(B, n, 3)``) body rates ``[p, q, r]`` in the body frame FRD,
         rad/s. With the papers' small-angle kinematics (eq. 9, model option
-        ``small_angle``) these slots hold the Euler rates ``[phi_dot, theta_dot, psi_dot]``
+        ``variant = "simplified"``) these slots hold the Euler rates ``[phi_dot, theta_dot, psi_dot]``
         instead (``models.dynamics``)."""
         return self._recording("x")[..., _OMEGA]
 

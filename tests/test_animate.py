@@ -18,9 +18,10 @@ import pytest
 from PIL import Image
 
 import rotorlab as rl
-from rotorlab import cli, geometry
+from rotorlab import geometry
 from rotorlab.analysis import animate as A
 from rotorlab.frames import euler_to_rotation
+from cli_call import call
 
 DURATION = 0.5   # s of simulated flight: short, so that each file is drawn in seconds
 
@@ -30,13 +31,6 @@ def _rz(a: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def call(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        rc = cli.main(list(argv))
-    except SystemExit as e:
-        rc = int(e.code) if e.code is not None else 0
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 @pytest.fixture(scope="module")

@@ -30,6 +30,7 @@ from hypothesis import strategies as st
 from rotorlab import cli
 from rotorlab.errors import MAX_LINE, ConfigError, escape_line
 from rotorlab.scenarios.scenario import load_scenario, to_toml
+from cli_call import call
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 BIG_INT = "1" + "0" * 400            # beyond a double (1.8e308): OverflowError in float()
@@ -41,14 +42,6 @@ LONG_NAME = "a" * 300                # ENAMETOOLONG (36)
 # ----------------------------------------------------------------------------- helpers
 
 
-def call(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    """Run ``rotorlab ARGV`` in-process: ``(exit code, stdout, stderr)``."""
-    try:
-        rc = cli.main(list(argv))
-    except SystemExit as e:
-        rc = int(e.code) if e.code is not None else 0
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def assert_one_line(err: str, *must_name: str) -> None:

@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from rotorlab import cli
+from cli_call import call
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / "src"
@@ -38,14 +39,6 @@ PAPER2_PRESET = (PRESET_DIR / "paper2.toml").read_text()
 # ----------------------------------------------------------------------------- helpers
 
 
-def call(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    """Run ``rotorlab ARGV`` in-process: ``(exit code, stdout, stderr)``."""
-    try:
-        rc = cli.main(list(argv))
-    except SystemExit as e:  # argparse errors
-        rc = int(e.code) if e.code is not None else 0
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 def call_quiet(*argv: str) -> tuple[int, str, str]:

@@ -23,22 +23,15 @@ import pytest
 from PIL import Image
 
 import rotorlab as rl
-from rotorlab import cli
 from rotorlab.analysis import plots, report as R
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from headless_chromium import Chromium, find_chromium  # noqa: E402
+from cli_call import call  # noqa: E402
 
 FIGURES = ("position", "attitude", "rotors", "path3d", "errors", "allocation")
 
 
-def call(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    try:
-        rc = cli.main(list(argv))
-    except SystemExit as e:
-        rc = int(e.code) if e.code is not None else 0
-    out, err = capsys.readouterr()
-    return rc, out, err
 
 
 @pytest.fixture(scope="module")

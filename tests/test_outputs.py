@@ -257,3 +257,23 @@ def test_an_output_folder_given_as_a_link_keeps_the_link(runs, tmp_path):
     output.write_outputs(b, str(link), plots=False)
     assert link.is_symlink()
     assert_set_of(real, b, plots=False)
+
+
+def test_replacing_swaps_the_file_whole_or_leaves_the_old_one(tmp_path):
+    from rotorlab.analysis.output import replacing
+    from rotorlab.errors import ConfigError
+
+    path = tmp_path / "report.html"
+    path.write_text("old")
+    with pytest.raises(RuntimeError):
+        with replacing(str(path), "the report") as tmp:
+            Path(tmp).write_text("half")
+            raise RuntimeError("killed mid-write")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "report.html"]
+    with replacing(str(path), "the report") as tmp:
+        Path(tmp).write_text("new")
+    assert path.read_text() == "new" and len(list(tmp_path.iterdir())) == 1
+    with pytest.raises(ConfigError, match="cannot write the report"):
+        with replacing(str(tmp_path / "missing" / "report.html"), "the report") as tmp:
+            open(tmp, "w").close()

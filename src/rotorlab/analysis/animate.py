@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import os
-import secrets
 from typing import Any
 
 import numpy as np
@@ -26,6 +25,7 @@ from ..errors import ConfigError
 from ..frames import quat_to_rotation
 from ..geometry import rotor_frames
 from ..progress import progress_bar
+from .output import replacing
 from .plots import PATH_LABELS, _plt, plot_axes
 
 FORMATS = ("gif", "mp4")
@@ -106,23 +106,14 @@ def _write_atomically(fig: Any, draw: Any, n_frames: int, path: str, writer: Any
                       dpi: float, progress: bool | None) -> None:
     # frame by frame through the writer (one draw per frame; FuncAnimation.save draws
     # each twice), into a temporary file that then takes the file's place
-    folder, base = os.path.split(os.path.abspath(path))
-    stem, ext = os.path.splitext(base)
-    tmp = os.path.join(folder, f".{stem}.tmp-{secrets.token_hex(4)}{ext}")
-    try:
-        with progress_bar(n_frames, "animate", "frame", progress) as show, \
-                writer.saving(fig, tmp, dpi):
-            for k in range(n_frames):
-                draw(k)
-                writer.grab_frame()
-                if show is not None:
-                    show(k + 1)
-        os.replace(tmp, path)
-    except OSError as e:
-        raise ConfigError(path, "path", f"cannot write the animation: {e.strerror or e}") from None
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with replacing(path, "the animation") as tmp, \
+            progress_bar(n_frames, "animate", "frame", progress) as show, \
+            writer.saving(fig, tmp, dpi):
+        for k in range(n_frames):
+            draw(k)
+            writer.grab_frame()
+            if show is not None:
+                show(k + 1)
 
 
 def animate_result(result: Any, path: str, *, speed: float = 1.0, fps: float = DEFAULT_FPS,

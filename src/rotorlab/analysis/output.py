@@ -67,6 +67,25 @@ def _is_output_file(entry: os.DirEntry[str]) -> bool:
             and entry.is_file(follow_symlinks=False))
 
 
+@contextlib.contextmanager
+def replacing(path: str, what: str) -> Iterator[str]:
+    """The name of a temporary file beside ``path`` to write ``what`` (e.g. "the report")
+    into; when the block ends without an error the file takes ``path``'s place (one
+    rename: a reader sees the old file or the new one, never a part), else it is removed.
+    An ``OSError`` is a ``ConfigError(path, "path", "cannot write WHAT: ...")``."""
+    folder, base = os.path.split(os.path.abspath(path))
+    stem, ext = os.path.splitext(base)
+    tmp = os.path.join(folder, f".{stem}.tmp-{secrets.token_hex(4)}{ext}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as e:
+        raise ConfigError(path, "path", f"cannot write {what}: {e.strerror or e}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
 def _bad(out_dir: str, problem: str) -> ConfigError:
     return ConfigError(out_dir, _KEY, problem)
 

@@ -22,7 +22,6 @@ import html
 import json
 import math
 import os
-import secrets
 import webbrowser
 from collections import Counter
 from dataclasses import dataclass
@@ -32,6 +31,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import ConfigError
+from .output import replacing
 from .plots import PATH_LABELS, Figure, figures
 
 MAX_POINTS = 4000
@@ -231,16 +231,8 @@ def report(out_dir: str, *, open_browser: bool = False) -> str:
         raise ConfigError("rotorlab report", "plotly", _PLOTLY_MISSING) from None
     text = render_page(BUILDERS[kind](out_dir))
     path = os.path.join(out_dir, "report.html")
-    tmp = os.path.join(out_dir, f".report.tmp-{secrets.token_hex(4)}.html")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except OSError as e:
-        raise ConfigError(path, "path", f"cannot write the report: {e.strerror or e}") from None
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with replacing(path, "the report") as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
     if open_browser:
         webbrowser.open(Path(path).resolve().as_uri())
     return path

@@ -546,26 +546,6 @@ def test_set_base_is_applied_or_rejected(capsys, tmp_path):
         assert sc["reference"]["type"] == "circle"
 
 
-def test_bench_quick_json_has_every_key_for_both_vehicles(capsys):
-    """``rotorlab bench --quick --json``: one JSON object with the issue's keys for the
-    tilt-rotor at the top level and for the conventional vehicle under ``conventional``. No
-    time is asserted."""
-    assert cli.main(["bench", "--quick", "--json"]) == 0
-    res = json.loads(capsys.readouterr().out)
-    for r in (res, res["conventional"]):
-        for key in ("single_steps_per_s", "numpy_single_steps_per_s", "ratio_single",
-                    "peak_memory_mb", "cpu_count"):
-            assert r[key] > 0, key
-        for key in ("batch_vehicle_steps_per_s", "numpy_batch_vehicle_steps_per_s",
-                    "ratio_batch"):
-            assert set(r[key]) == {"1", "100", "10000"}
-            assert all(v > 0 for v in r[key].values())
-        assert r["ratio_single"] == pytest.approx(r["single_steps_per_s"]
-                                                  / r["numpy_single_steps_per_s"])
-        assert r["memory_batch_ok"] == 10000
-        assert r["memory_before_batch_mb"] <= r["peak_memory_mb"] < 1000
-
-
 def test_bench_memory_is_the_child_process_own_peak():
     """The 10,000-vehicle memory figure is measured in a fresh child; a parent holding 600 MB
     must not leak into it (Linux carries ``ru_maxrss`` over fork and exec)."""

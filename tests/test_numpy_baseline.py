@@ -1,14 +1,11 @@
-"""The plain-numpy benchmark baseline (benchmarks/numpy_baseline.py) computes what rotorlab's
+"""The plain-numpy benchmark baseline (rotorlab.bench.numpy_baseline) computes what rotorlab's
 compiled kernels compute: plant derivative, RK4 step, LQR and SMC commands and short closed
 loops, all to 1e-9."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,12 +21,8 @@ from rotorlab.references import REF_SETPOINT, NRP
 from rotorlab.sim import closed_loop as CL
 from rotorlab.sim.integrate import rk4_step as rl_rk4_step
 from rotorlab.sim.simulate import make_limits
+from rotorlab.bench import numpy_baseline as nb
 
-_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "numpy_baseline.py"
-_spec = importlib.util.spec_from_file_location("numpy_baseline", _PATH)
-nb = importlib.util.module_from_spec(_spec)
-sys.modules.setdefault("numpy_baseline", nb)
-_spec.loader.exec_module(nb)
 
 RTOL = ATOL = 1e-9
 

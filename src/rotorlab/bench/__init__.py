@@ -1,6 +1,6 @@
 """``rotorlab bench``: simulation speed of both vehicles with their paper controllers (RK4,
 dt 1 ms, controller every step), against the plain numpy implementation of the same closed
-loops in ``benchmarks/numpy_baseline.py``, measured in the same run.
+loops in ``rotorlab.bench.numpy_baseline``, measured in the same run.
 
 Workloads: one vehicle through the scenario (steps/s); batches of 1, 100 and 10,000 vehicles
 with random targets (vehicle-steps/s, all cores); peak memory of a 10,000-vehicle batch that
@@ -10,39 +10,23 @@ numpy baseline runs fewer steps (its rate per step does not depend on the run's 
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
 import sys
 import time
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from . import numpy_baseline
 
 BATCHES = (1, 100, 10000)
 VEHICLES = {"tilt": "tilt-stabilize", "conventional": "smc-waypoint"}
 # steps of each workload: (rotorlab, numpy) per batch size; "single" is the 10 s scenario
 STEPS = {False: {"single": (10000, 1000), 1: (10000, 1000), 100: (2000, 200), 10000: (200, 20)},
          True: {"single": (2000, 200), 1: (2000, 200), 100: (200, 20), 10000: (20, 3)}}
-
-
-def load_baseline() -> ModuleType:
-    """Import ``benchmarks/numpy_baseline.py`` from the source checkout."""
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "numpy_baseline.py"
-    if not path.is_file():
-        raise ConfigError(str(path), "(file)", "numpy baseline not found: run "
-                          "`rotorlab bench` from a source checkout (pip install -e .)")
-    spec = importlib.util.spec_from_file_location("rotorlab_numpy_baseline", path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = mod
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _best(f: Any, repeat: int) -> float:
@@ -55,9 +39,9 @@ def _best(f: Any, repeat: int) -> float:
 
 
 def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
-    from .control.allocation import allocation_pinv, mixer_inverse
-    from .scenarios.scenario import load_scenario
-    from .sim.batch import prepare_batch, random_targets
+    from ..control.allocation import allocation_pinv, mixer_inverse
+    from ..scenarios.scenario import load_scenario
+    from ..sim.batch import prepare_batch, random_targets
 
     sc = load_scenario(VEHICLES[kind])
     P = sc.params
@@ -166,9 +150,9 @@ def _own_controller(quick: bool) -> dict[str, Any]:
     """Your own controller in the loop: paper 2's LQR in numpy (``control.numpy_lqr``) as a
     Python callable at 100 Hz over 1,000 tilt-rotors (128 with ``quick``) with 1 kHz physics,
     beside the compiled LQR on the same batch at the same rates, measured in the same run."""
-    from .control.numpy_lqr import NumpyLQR
-    from .scenarios.scenario import load_scenario
-    from .sim.batch import prepare_batch, random_targets
+    from ..control.numpy_lqr import NumpyLQR
+    from ..scenarios.scenario import load_scenario
+    from ..sim.batch import prepare_batch, random_targets
 
     b, n = (128, 200) if quick else (1000, 1000)
     sc = load_scenario(VEHICLES["tilt"]).with_values(duration=n * 1e-3, control_rate=100.0)
@@ -188,7 +172,7 @@ def _own_controller(quick: bool) -> dict[str, Any]:
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
     vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``."""
-    base = load_baseline()
+    base = numpy_baseline
     res = _workload("tilt", quick, base)
     res["conventional"] = _workload("conventional", quick, base)
     res["own_controller"] = _own_controller(quick)

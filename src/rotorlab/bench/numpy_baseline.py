@@ -34,7 +34,8 @@ The controllers read mass, g, inertia and limits from their own design model (``
 default the plant's parameters), as rotorlab's controllers read them from their parameter
 vector, so a batch of perturbed plants can fly one nominal controller.
 
-Run ``python benchmarks/numpy_baseline.py`` for the speed figures.
+Run ``python -m rotorlab.bench.numpy_baseline`` for its own speed figures (``rotorlab bench``
+measures it beside the compiled kernels).
 """
 
 from __future__ import annotations

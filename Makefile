@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 
-.PHONY: demo test chromium fuzz results bench clean
+.PHONY: demo test docs chromium fuzz results bench clean
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,14 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed-test chromium
 	$(PY) -m pytest
+
+# the documentation site into site/ (mkdocs.yml; the suite builds it too, in strict mode)
+$(VENV)/.installed-docs: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e '.[docs]'
+	touch $@
+
+docs: $(VENV)/.installed-docs
+	$(VENV)/bin/mkdocs build --strict
 
 # the report's browser test (tests/test_report.py) needs Chromium: Debian's package,
 # installed here when missing (as root: apt-get, about 2 minutes); nothing is done when it
@@ -53,4 +61,4 @@ bench: $(VENV)/.installed
 	$(VENV)/bin/rotorlab bench
 
 clean:
-	rm -rf out .pytest_cache
+	rm -rf out site .pytest_cache

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 import re
 from pathlib import Path
 
@@ -26,6 +27,18 @@ ERRATA = ROOT / "docs" / "errata.md"
 ERRATA_TESTS = ROOT / "tests" / "test_errata.py"
 
 _PAGE_IDS = [str(p.relative_to(ROOT)) for p in PAGES]
+
+
+def _generated_pages() -> dict[str, str]:
+    """The pages the site generates (docs/_hooks/generated_pages.py): name -> markdown."""
+    spec = importlib.util.spec_from_file_location(
+        "generated_pages", ROOT / "docs" / "_hooks" / "generated_pages.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.pages()
+
+
+GENERATED = _generated_pages()
 
 # --------------------------------------------------------------------------- reading pages
 
@@ -119,6 +132,10 @@ def broken_links(text: str, page: Path) -> list[str]:
             problems.append(f"link {target!r} is not a relative path")
         elif not _inside_repo(dest):
             problems.append(f"link {target!r} leaves the repository")
+        elif dest.parent == ROOT / "docs" and dest.name in GENERATED and not dest.exists():
+            if anchor and anchor not in heading_anchors(GENERATED[dest.name]):
+                problems.append(f"link {target!r}: no such heading in the generated "
+                                f"{dest.name}")
         elif not dest.exists():
             problems.append(f"link {target!r}: no such file")
         elif anchor and dest.suffix == ".md" and anchor not in heading_anchors(

@@ -1,4 +1,4 @@
-"""``rotorlab`` command line: list, run, params, design, trim, linearize, bench, animate,
+"""``rotorlab`` command line: list, run, keys, params, design, trim, linearize, bench, animate,
 report.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
@@ -21,6 +21,7 @@ import traceback
 import warnings
 from typing import Any, Iterator, Sequence
 
+from . import __version__
 from .errors import LINE_PREFIX, MAX_MESSAGE, ConfigError, shorten
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_SIM_FAILED = 0, 1, 2, 3
@@ -85,6 +86,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for n in names:
         raw, _ = load_raw(n)
         print(f"{n:<{width}}  {raw.get('description', '')}")
+    return EXIT_OK
+
+
+def _cmd_keys(args: argparse.Namespace) -> int:
+    from .scenarios.keys import reference_markdown
+
+    print(reference_markdown())
     return EXIT_OK
 
 
@@ -351,6 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rotorlab`` command."""
     p = _Parser(prog="rotorlab", description="Model, control and simulate quadrotors "
                 "(conventional and tilt-rotor).")
+    p.add_argument("--version", action="version", version=f"rotorlab {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     s = sub.add_parser("list", help="built-in scenarios")
     s.set_defaults(func=_cmd_list)
@@ -368,6 +377,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="run even above the step and memory limits (ROTORLAB_MAX_MEMORY_GB)")
     s.set_defaults(func=_cmd_run)
+    s = sub.add_parser("keys", help="every scenario-file key with its unit, default and "
+                       "allowed values (markdown)")
+    s.set_defaults(func=_cmd_keys)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")
     s.set_defaults(func=_cmd_params)

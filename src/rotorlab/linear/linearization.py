@@ -358,7 +358,8 @@ def linearize(vehicle: VehicleParams, model: ModelOptions | None = None, x_op: A
     """The plant linearised about an operating point.
 
     Args:
-        vehicle, model: the plant (``model`` default ``ModelOptions()``).
+        vehicle: the plant's parameters.
+        model: which terms the plant includes (default ``ModelOptions()``).
         x_op: the operating point: an :class:`OperatingPoint` (``rotorlab.trim``; default:
             the level hover at the origin), or a plant state (``layout.STATE``, 25 numbers,
             with the quaternion; SI).

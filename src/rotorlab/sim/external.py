@@ -79,11 +79,17 @@ class Observation:
     """What a controller sees at time ``t`` (s). World NED and body FRD, SI units.
 
     Attributes:
-        position (m), velocity (m/s): world frame.  quaternion: ``[w, x, y, z]``, body to
-        world.  euler: ``[phi, theta, psi]`` (rad).  euler_rate: their rates (rad/s),
-        computed as the compiled controllers compute them.  body_rates: ``[p, q, r]``
-        (rad/s; Euler rates with the eq. 9 kinematics).  rotor_speed (rad/s), tilt (rad),
-        tilt_rate (rad/s): per rotor.  reference: the reference at ``t``.
+        t: time, s.
+        position: world NED position, m.
+        velocity: world NED velocity, m/s.
+        quaternion: ``[w, x, y, z]``, body to world.
+        euler: ``[phi, theta, psi]``, rad.
+        euler_rate: their rates, rad/s, computed as the compiled controllers compute them.
+        body_rates: ``[p, q, r]``, rad/s, body FRD (Euler rates with the eq. 9 kinematics).
+        rotor_speed: per rotor, rad/s.
+        tilt: per rotor, rad.
+        tilt_rate: per rotor, rad/s.
+        reference: the reference at ``t``.
         live: True for the vehicles still flying (a failed one's values are not its own).
     """
 

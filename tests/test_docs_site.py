@@ -15,7 +15,8 @@ import pytest
 
 import rotorlab as rl
 from rotorlab import config as cfg
-from rotorlab.control.smc import SMC_MODES
+from rotorlab.control.lqr import LQRConfig
+from rotorlab.control.smc import SMC_MODES, SMCConfig
 from rotorlab.disturbances.wrench import FRAMES
 from rotorlab.errors import ConfigError
 from rotorlab.geometry import LAYOUTS
@@ -116,15 +117,22 @@ def test_every_documented_key_is_accepted(sections, tmp_path: Path) -> None:
 def test_documented_defaults_load_back(sections) -> None:
     # a table written from the documented defaults loads into the config's defaults
     for title, cls in (("[model]", ModelOptions), ("[limits]", Limits),
-                       ("[metrics]", Metrics)):
-        table = {}
+                       ("[metrics]", Metrics), ('[controller] type = "smc"', SMCConfig),
+                       ('[controller] type = "lqr"', LQRConfig)):
+        table: dict = {}
         for k in sections[title].keys:
             if k.default == "none":
                 continue
             v = k.default.strip('"')
-            table[k.key] = (v == "true" if v in ("true", "false") else
-                            v if k.default.startswith('"') else float(v))
-        assert cfg.from_table(cls, table, "test") == cls()
+            value = (v == "true" if v in ("true", "false") else v if k.default.startswith('"')
+                     else [float(e) for e in v.strip("[]").split(",")] if v.startswith("[")
+                     else float(v))
+            *heads, leaf = k.key.split(".")
+            t = table
+            for h in heads:                    # a sub-table's keys: gains.k
+                t = t.setdefault(h, {})
+            t[leaf] = value
+        assert cfg.from_table(cls, table, "test") == cls(), title
 
 
 def test_allowed_values_are_what_validation_accepts(sections) -> None:

@@ -64,7 +64,12 @@ SMC_MODES = {"attitude": MODE_ATTITUDE, "position": MODE_POSITION}
 
 @dataclass(frozen=True)
 class SMCGains:
-    """Gains of one loop group: ``k`` (1/s), ``q`` (units of acceleration), ``alpha`` (1/s).
+    """Gains of one loop group.
+
+    Attributes:
+        k: gain of the sliding variable in the reaching law, 1/s.
+        q: gain of the switching term ``sat(S)``, m/s^2 (rad/s^2 for the attitude loops).
+        alpha: gain of the tracking error in the sliding variable, 1/s.
 
     ``k`` and ``alpha`` must be positive and ``q`` non-negative (as in a scenario file), else
     ``ConfigError``; Python or numpy numbers, stored as ``float``."""

@@ -131,7 +131,7 @@ def _show(v: Any, deg: bool) -> str:
         return f'"{v}"'
     if isinstance(v, float):
         v = cfg.degrees_exact(v) if deg else v
-        return "inf" if v == math.inf else format(v, "g")
+        return "inf" if v == math.inf else repr(v)
     if isinstance(v, tuple):
         return "[" + ", ".join(_show(e, deg) for e in v) + "]"
     return str(v)
@@ -183,10 +183,12 @@ def _allowed(example: Any, f: dataclasses.Field, tp: Any) -> str:  # type: ignor
 
 
 def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
-                example: Any = None) -> Iterator[Key]:
+                example: Any = None, defaults: Any = None) -> Iterator[Key]:
     """Every key of config dataclass ``cls``'s table, sub-tables flattened (``gains.k``);
     ``example``: a valid instance to ask the validation of (default: ``cls()`` when every
-    field has a default; without one the allowed values are not given)."""
+    field has a default; without one the allowed values are not given); ``defaults``: the
+    instance whose values are the defaults (a sub-table's: its field's default in the
+    parent; default: each field's own)."""
     hints = typing.get_type_hints(cls)
     docs = _field_docs(cls)
     if example is None:
@@ -199,11 +201,15 @@ def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
             continue
         tp = hints[f.name]
         if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+            sub = (getattr(defaults, f.name) if defaults is not None else
+                   f.default if f.default is not dataclasses.MISSING else None)
             yield from config_keys(tp, f"{prefix}{f.name}.",
-                                   example=getattr(example, f.name, None))
+                                   example=getattr(example, f.name, None), defaults=sub)
             continue
         deg = bool(f.metadata.get("deg"))
-        if f.default_factory is not dataclasses.MISSING:    # type: ignore[misc]
+        if defaults is not None:
+            default = _show(getattr(defaults, f.name), deg)
+        elif f.default_factory is not dataclasses.MISSING:    # type: ignore[misc]
             default = _show(f.default_factory(), deg)          # type: ignore[misc]
         elif f.default is dataclasses.MISSING:
             default = "required"

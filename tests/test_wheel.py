@@ -111,3 +111,6 @@ def test_installed_wheel_lists_runs_and_benches(installed: dict[str, Path]) -> N
         assert r["memory_batch_ok"] == 10000
         assert r["memory_before_batch_mb"] <= r["peak_memory_mb"] < 1000
     assert res["own_controller"]["ratio_own_to_compiled"] > 0
+    a = res["aero"]
+    assert a["vehicles"] == 10000 and a["ratio_aero_to_plain"] == pytest.approx(
+        a["aero_vehicle_steps_per_s"] / a["plain_vehicle_steps_per_s"])

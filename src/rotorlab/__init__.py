@@ -18,7 +18,7 @@ from .control.external import External
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
 from .control.open_loop import OpenLoop
 from .control.smc import SMCConfig, SMCGains
-from .disturbances import (DISTURBANCES, DisturbanceSpec, ScheduledWrench,
+from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, ScheduledWrench,
                            pack_disturbances, register_disturbance)
 from .errors import ConfigError
 from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_effectiveness,
@@ -37,7 +37,7 @@ from .sim.simulate import simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
+    "Actuators", "Aero", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
     "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
     "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
     "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",

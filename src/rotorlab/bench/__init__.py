@@ -169,13 +169,45 @@ def _own_controller(quick: bool) -> dict[str, Any]:
             "ratio_own_to_compiled": rate_own / rate_compiled}
 
 
+AERO = dict(body_linear=(0.1, 0.1, 0.1), body_quadratic=(0.05, 0.05, 0.05),
+            rotor_drag=1e-4, wind=(2.0, 1.0, 0.0), gust=(0.0, 1.0, 0.0), gust_start=0.05,
+            gust_duration=0.1)
+"""The ``aero`` disturbance of the aerodynamics workload: body drag, rotor drag, a wind and
+a gust that starts within the shortest timed run."""
+
+
+def _aero(quick: bool) -> dict[str, Any]:
+    """10,000 tilt-rotors (tilt-stabilize, random targets) with and without the ``aero``
+    disturbance on every vehicle, timed in the same run."""
+    from ..disturbances import Aero, pack_disturbances
+    from ..scenarios.scenario import load_scenario
+    from ..sim.batch import prepare_batch, random_targets
+
+    b, n = 10000, STEPS[quick][10000][0]
+    sc = load_scenario(VEHICLES["tilt"])
+    s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
+    R = random_targets(s, b, np.random.default_rng(0))
+    D = np.tile(pack_disturbances((Aero(**AERO),)), (b, 1))
+    plain = prepare_batch(s, b, references=R)
+    aero = prepare_batch(s, b, references=R, disturbances=D)
+    plain.run()
+    aero.run()  # compile / warm
+    rate_plain = b * n / _best(plain.run, 3)
+    rate_aero = b * n / _best(aero.run, 3)
+    return {"vehicles": b, "scenario": sc.name, "disturbance": {"type": "aero", **AERO},
+            "plain_vehicle_steps_per_s": rate_plain, "aero_vehicle_steps_per_s": rate_aero,
+            "ratio_aero_to_plain": rate_aero / rate_plain}
+
+
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
-    vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``."""
+    vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``,
+    the aerodynamics workload's under ``"aero"``."""
     base = numpy_baseline
     res = _workload("tilt", quick, base)
     res["conventional"] = _workload("conventional", quick, base)
     res["own_controller"] = _own_controller(quick)
+    res["aero"] = _aero(quick)
     res["quick"] = quick
     return res
 
@@ -202,6 +234,11 @@ def _print(res: dict[str, Any]) -> None:
     print(f"  {o['own_vehicle_steps_per_s']:.4g} vehicle-steps/s; the compiled LQR on the same "
           f"batch {o['compiled_vehicle_steps_per_s']:.4g} (ratio "
           f"{o['ratio_own_to_compiled']:.2f})")
+    a = res["aero"]
+    print(f"aerodynamics (body and rotor drag, wind and a gust on every vehicle), "
+          f"{a['vehicles']} tilt-rotors")
+    print(f"  {a['aero_vehicle_steps_per_s']:.4g} vehicle-steps/s; without it "
+          f"{a['plain_vehicle_steps_per_s']:.4g} (ratio {a['ratio_aero_to_plain']:.2f})")
 
 
 def run_bench(quick: bool = False, as_json: bool = False) -> int:

@@ -242,6 +242,82 @@ def command_rows(cmd: Any, n: int, single: bool) -> np.ndarray:
     return out
 
 
+class Stepper:
+    """A batch flown one control period at a time from outside the kernel, under the
+    ``external`` controller: the loop that :func:`fly_external` runs and that the Gymnasium
+    environments (``rotorlab.envs``) step. Arrays as ``closed_loop.run_batch`` takes them;
+    ``X`` receives a vehicle's final state when it is retired (failed, or at the end of the
+    run).
+
+    ``parallel``: advance the groups on all of numba's threads (``advance_groups``);
+    ``None``: when there is more than one group and at least ``PARALLEL_WORK``
+    vehicle-steps per control period."""
+
+    def __init__(self, X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
+                 D: np.ndarray, ref_kind: int, dt: float, ctrl_every: int,
+                 limits: np.ndarray, rec_every: int = 0,
+                 rec: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
+                 summary: np.ndarray | None = None, status: np.ndarray | None = None,
+                 steps: np.ndarray | None = None, n_rec: np.ndarray | None = None,
+                 parallel: bool | None = None) -> None:
+        n = len(X)
+        self.ga = GroupArrays(X, P, C, Rp, D)
+        self.X, self.ref_kind, self.dt, self.ctrl_every = X, ref_kind, dt, ctrl_every
+        self.limits, self.rec_every = limits, rec_every
+        self.rec = rec if rec is not None else tuple(
+            np.zeros((n, 0, m)) for m in (L.NX, L.NU, L.NR, L.NAUX))
+        self.summary = summary if summary is not None else np.zeros((n, L.NSUM))
+        self.status = status if status is not None else np.zeros(n, dtype=np.int64)
+        self.steps = steps if steps is not None else np.zeros(n, dtype=np.int64)
+        self.n_rec = n_rec if n_rec is not None else np.zeros(n, dtype=np.int64)
+        self.key = kernel_key()
+        self.code = CONTROLLERS.code("external")
+        if parallel is None:
+            # the workers pay off only with enough work per control period (see
+            # advance_groups)
+            parallel = (len(self.ga.Gs) > 1 and numba.get_num_threads() > 1
+                        and n * ctrl_every >= PARALLEL_WORK)
+        self._advance = advance_groups if parallel else advance_groups_serial
+        self._scratch = np.empty(G_ROWS * W)
+
+    def observe(self, t: float, single: bool) -> Observation:
+        """Every vehicle's :class:`Observation` at time ``t`` (s), its reference there."""
+        call_keyed(observe_groups, self.key, self.ga.Gs, self.ga.nls, self.key,
+                   self.ref_kind, t, also=(self._advance,))
+        return observation(self.ga, t, single)
+
+    def command(self, rows: np.ndarray) -> None:
+        """Hold the controller-input rows ``(n, NCIN)`` (``command_rows``) over the next
+        control period."""
+        self.ga.put("controller_input", rows)
+
+    def advance(self, k0: int, k1: int, last: bool) -> None:
+        """Fly plant steps ``k0 .. k1`` (time ``k dt``) with the command held; ``last``:
+        ``k1`` ends the run (the vehicles still flying are retired)."""
+        call_keyed(self._advance, self.key, self.ga.Gs, self.ga.nls, self.key, self.code,
+                   self.ref_kind, self.dt, k0, k1, last, self.ctrl_every, self.rec_every,
+                   self.limits, self.X, *self.rec, self.summary, self.status, self.steps,
+                   self.n_rec)
+
+    def live(self) -> np.ndarray:
+        """``(n,)`` bool: the vehicles still flying (a failed one is retired, its final
+        state in ``X`` and its status code in ``status``)."""
+        return self.ga.region("live")[:, 0] != 0.0
+
+    def refill(self, index: np.ndarray, X: np.ndarray, P: np.ndarray, C: np.ndarray,
+               Rp: np.ndarray, D: np.ndarray) -> None:
+        """Start vehicles ``index`` afresh (flying, controller, disturbance and summary
+        states zero, status 0) from row ``j`` of the arrays for the ``j``-th of ``index``;
+        the other vehicles are untouched."""
+        rows = self.ga._rows
+        lane0 = self._scratch.reshape(G_ROWS, W)
+        for j, b in enumerate(np.asarray(index, dtype=np.int64)):
+            fill_group(self._scratch, X, P, C, Rp, D, j, 1)
+            rows[b // W, :, b % W] = lane0[:, 0]
+            self.status[b] = 0
+            self.steps[b] = 0
+
+
 def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
                  C: np.ndarray, Rp: np.ndarray, D: np.ndarray, ref_kind: int, dt: float,
                  n_steps: int, ctrl_every: int, rec_every: int, limits: np.ndarray,
@@ -253,27 +329,19 @@ def fly_external(controller: Callable[..., Any], X: np.ndarray, P: np.ndarray,
     arrays as ``closed_loop.run_batch`` takes them."""
     if hasattr(controller, "reset"):
         controller.reset()
-    ga = GroupArrays(X, P, C, Rp, D)
-    key = kernel_key()
-    code = CONTROLLERS.code("external")
-    # the workers pay off only with enough work per control period (see advance_groups)
-    parallel = (len(ga.Gs) > 1 and numba.get_num_threads() > 1
-                and ga.n * ctrl_every >= PARALLEL_WORK)
-    advance = advance_groups if parallel else advance_groups_serial
+    st = Stepper(X, P, C, Rp, D, ref_kind, dt, ctrl_every, limits, rec_every, rec, summary,
+                 status, steps, n_rec)
     n_rec[:] = 0
     summary[:] = 0.0
     k = 0
     while k < n_steps:
         t = k * dt
-        call_keyed(observe_groups, key, ga.Gs, ga.nls, key, ref_kind, t, also=(advance,))
-        cmd = controller(t, observation(ga, t, single))
-        ga.put("controller_input", command_rows(cmd, ga.n, single))
+        cmd = controller(t, st.observe(t, single))
+        st.command(command_rows(cmd, st.ga.n, single))
         k1 = min(k + ctrl_every, n_steps)
-        call_keyed(advance, key, ga.Gs, ga.nls, key, code, ref_kind, dt, k, k1,
-                   k1 == n_steps, ctrl_every, rec_every, limits, X, *rec, summary, status,
-                   steps, n_rec)
+        st.advance(k, k1, k1 == n_steps)
         k = k1
         if progress is not None:
             progress(k)
-        if not ga.region("live")[:, 0].any():
+        if not st.live().any():
             break

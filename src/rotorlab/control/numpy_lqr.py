@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from ..params import VehicleParams
+from ..rotations import rotation_matrices
 from ..sim.external import Observation, Wrench
 from .lqr import LQRConfig
 
@@ -47,13 +48,6 @@ class NumpyLQR:
         uf = -ep @ self.Kp.T
         uf[..., 2] -= self.mg
         um = -et @ self.Kt.T
-        w, x, y, z = np.moveaxis(obs.quaternion, -1, 0)
-        s = 1.0 / (w * w + x * x + y * y + z * z)
-        R = np.stack([np.stack([w * w + x * x - y * y - z * z, 2 * (x * y - w * z),
-                                2 * (x * z + w * y)], -1),
-                      np.stack([2 * (x * y + w * z), w * w - x * x + y * y - z * z,
-                                2 * (y * z - w * x)], -1),
-                      np.stack([2 * (x * z - w * y), 2 * (y * z + w * x),
-                                w * w - x * x - y * y + z * z], -1)], -2)
-        f_body = np.einsum("...ji,...j->...i", R, uf) * s[..., None]
+        R = rotation_matrices(obs.quaternion)
+        f_body = np.einsum("...ji,...j->...i", R, uf)
         return Wrench(force=f_body, moment=um)

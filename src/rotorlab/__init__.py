@@ -49,3 +49,8 @@ __all__ = [
     "register_reference", "report", "simulate", "simulate_batch", "tilt_effectiveness",
     "trim", "wrench_matrix",
 ]
+
+# the Gymnasium environments (rotorlab.envs), when gymnasium is installed
+from .envs import register_envs as _register_envs  # noqa: E402
+
+_register_envs()

@@ -185,6 +185,77 @@ def _own_controller(quick: bool) -> dict[str, Any]:
             "ratio_own_to_compiled": rate_own / rate_compiled}
 
 
+ENV_SIZES = (1, 64, 1024)
+ENV_WORKLOADS = {"quad": ("rotorlab/QuadHover-v0", "rates"),
+                 "tilt": ("rotorlab/TiltHover-v0", "wrench")}
+
+
+def _env_rate(env: Any, n: int, steps: int, repeat: int) -> float:
+    """Env-steps/s of a vector env of ``n`` sub-envs under small random actions (the same
+    ones every repeat; episodes that end are reset as the env's autoreset does)."""
+    rng = np.random.default_rng(0)
+    shape = env.action_space.shape
+    actions = rng.uniform(-0.1, 0.1, (steps,) + shape).astype(np.float32)
+    env.reset(seed=0)
+    for a in actions[:3]:
+        env.step(a)                  # compile / warm
+
+    def run() -> None:
+        for a in actions:
+            env.step(a)
+    return n * steps / _best(run, repeat)
+
+
+def env_bench(quick: bool = False) -> dict[str, Any]:
+    """Env-steps/s of the Gymnasium environments (``rotorlab.envs``) at 100 Hz control and
+    1 kHz physics: the batch-kernel vector env for ``ENV_SIZES`` sub-envs, beside
+    Gymnasium's ``SyncVectorEnv`` over the single env (``gymnasium.make``, its default
+    wrappers included) at 64 and 1024, measured in the same run; per vehicle
+    (``ENV_WORKLOADS``: the hover task)."""
+    try:
+        import gymnasium as gym
+    except ImportError:
+        raise ConfigError("rotorlab bench --env", "gymnasium",
+                          "needs gymnasium: pip install 'rotorlab[gym]'") from None
+    from .envs import ENV_IDS, register_envs
+    from .envs.env import RotorlabVectorEnv
+
+    register_envs()
+    out: dict[str, Any] = {"control_rate_hz": 100.0, "physics_rate_hz": 1000.0,
+                           "cpu_count": os.cpu_count(), "quick": quick}
+    for vehicle, (env_id, action) in ENV_WORKLOADS.items():
+        r: dict[str, Any] = {"env_id": env_id, "action": action, "vector_env_steps_per_s": {},
+                             "sync_env_steps_per_s": {}}
+        for n in ENV_SIZES:
+            steps = (50 if quick else 300) if n < 1024 else (10 if quick else 100)
+            env = RotorlabVectorEnv(n, **ENV_IDS[env_id], action=action)
+            r["vector_env_steps_per_s"][str(n)] = _env_rate(env, n, steps, 3)
+        for n in (64, 1024):
+            steps = (5 if quick else 20) if n == 1024 else (10 if quick else 50)
+            sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, action=action)
+                                             for _ in range(n)])
+            r["sync_env_steps_per_s"][str(n)] = _env_rate(sync, n, steps, 2)
+            sync.close()
+        r["ratio_1024_to_sync"] = (r["vector_env_steps_per_s"]["1024"]
+                                   / r["sync_env_steps_per_s"]["1024"])
+        out[vehicle] = r
+    return out
+
+
+def _print_env(res: dict[str, Any]) -> None:
+    print(f"Gymnasium environments, {res['control_rate_hz']:.0f} Hz control, "
+          f"{res['physics_rate_hz']:.0f} Hz physics (RK4), {res['cpu_count']} CPUs; "
+          "env-steps/s")
+    for vehicle in ENV_WORKLOADS:
+        r = res[vehicle]
+        print(f"  {r['env_id']} (action={r['action']})")
+        for n, rate in r["vector_env_steps_per_s"].items():
+            print(f"    {'vector env, N=' + n:<26}{rate:>12.4g}")
+        for n, rate in r["sync_env_steps_per_s"].items():
+            print(f"    {'SyncVectorEnv, N=' + n:<26}{rate:>12.4g}")
+        print(f"    vector env / SyncVectorEnv at N=1024: {r['ratio_1024_to_sync']:.1f}x")
+
+
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
     vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``."""
@@ -220,11 +291,12 @@ def _print(res: dict[str, Any]) -> None:
           f"{o['ratio_own_to_compiled']:.2f})")
 
 
-def run_bench(quick: bool = False, as_json: bool = False) -> int:
-    """CLI entry: print the figures (or one JSON object); returns the exit code."""
-    res = bench(quick)
+def run_bench(quick: bool = False, as_json: bool = False, env: bool = False) -> int:
+    """CLI entry: print the figures (or one JSON object); returns the exit code. ``env``:
+    the Gymnasium environments' figures (``env_bench``) instead."""
+    res = env_bench(quick) if env else bench(quick)
     if as_json:
         print(json.dumps(res))
     else:
-        _print(res)
+        (_print_env if env else _print)(res)
     return 0

@@ -326,7 +326,7 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
-    return run_bench(quick=args.quick, as_json=args.json)
+    return run_bench(quick=args.quick, as_json=args.json, env=args.env)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -400,6 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="measure simulation speed against a numpy baseline")
     s.add_argument("--json", action="store_true", help="one JSON object")
     s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")
+    s.add_argument("--env", action="store_true",
+                   help="the Gymnasium environments' env-steps/s (needs rotorlab[gym])")
     s.set_defaults(func=_cmd_bench)
     s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
     s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "

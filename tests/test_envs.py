@@ -276,3 +276,11 @@ def test_random_policy_smoke_2000_steps():
             episodes += 1
             obs, _ = env.reset()
     assert episodes > 0
+
+
+def test_the_ppo_example_compiles():
+    import py_compile
+    from pathlib import Path
+
+    py_compile.compile(str(Path(__file__).parents[1] / "examples" / "train_hover_ppo.py"),
+                       doraise=True)

@@ -12,7 +12,8 @@ def rotation_matrices(q: np.ndarray, out: np.ndarray | None = None) -> np.ndarra
     (``[w, x, y, z]``, of any non-zero norm: each is normalised), written into ``out``
     when given (any array of that shape, a view included)."""
     q = np.asarray(q, dtype=np.float64)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    # one contiguous copy of each component: arithmetic on strided columns costs more
+    w, x, y, z = np.ascontiguousarray(np.moveaxis(q, -1, 0))
     ww, xx, yy, zz = w * w, x * x, y * y, z * z
     s = 1.0 / (ww + xx + yy + zz)
     s2 = 2.0 * s

@@ -205,6 +205,7 @@ class Fleet:
         self.scenario = sc
         v = sc.vehicle
         self.P0 = sc.params
+        self._spreads = asdict(c.randomize) if c.randomize.any else {}
         self.C0 = External().pack(self.P0)
         self.tilting = c.vehicle == "tilt"
         self.mg = v.mass * v.g
@@ -260,31 +261,29 @@ class Fleet:
 
     def _draw(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One episode's initial state, plant parameters and reference vector (the target
-        position, or the helix), drawn from ``rng`` in a fixed order."""
-        c = self.config
-        if c.randomize.any:
-            P = derive(perturbed_params(self.scenario, 1, rng, **asdict(c.randomize)))[0]
-        else:
-            P = self.P0
+        position, or the helix), drawn from ``rng`` in a fixed order (``docs/envs.md``)."""
+        P = (derive(perturbed_params(self.scenario, 1, rng, **self._spreads))[0]
+             if self._spreads else self.P0)
         R = np.zeros(L.NRP)
         zero = np.zeros(3)
-        if c.task == "hover":
-            target = CENTRE + rng.uniform(-1.0, 1.0, 3)
-            p0 = target + rng.uniform(-1.0, 1.0, 3)
-            v0 = rng.uniform(-1.0, 1.0, 3)
-            euler = np.array([*rng.uniform(-0.5, 0.5, 2), rng.uniform(-math.pi, math.pi)])
-            x = self._initial_state(p0, v0, euler, rng.uniform(-1.0, 1.0, 3))
-        elif c.task == "waypoint":
-            p0 = CENTRE + rng.uniform(-1.0, 1.0, 3)
-            u = rng.normal(size=3)
-            target = p0 + rng.uniform(1.0, 4.0) * u / np.linalg.norm(u)
-            x = self._initial_state(p0, zero, np.array([0.0, 0.0, rng.uniform(
-                -math.pi, math.pi)]), zero)
+        task = self.config.task
+        if task == "hover":
+            u = rng.uniform(-1.0, 1.0, 15)
+            target = CENTRE + u[0:3]
+            euler = np.array([0.5 * u[9], 0.5 * u[10], math.pi * u[11]])
+            x = self._initial_state(target + u[3:6], u[6:9], euler, u[12:15])
+        elif task == "waypoint":
+            u = rng.uniform(-1.0, 1.0, 5)
+            p0 = CENTRE + u[0:3]
+            d = rng.normal(size=3)
+            target = p0 + (2.5 + 1.5 * u[4]) * d / np.linalg.norm(d)
+            x = self._initial_state(p0, zero, np.array([0.0, 0.0, math.pi * u[3]]), zero)
         else:
-            target = CENTRE + rng.uniform(-1.0, 1.0, 3)
-            R[H.RP_RADIUS] = rng.uniform(1.0, 2.0)
-            R[H.RP_RATE] = rng.uniform(0.4, 0.8) * rng.choice([-1.0, 1.0])
-            R[H.RP_CLIMB] = rng.uniform(-0.2, 0.2)
+            u = rng.uniform(-1.0, 1.0, 6)
+            target = CENTRE + u[0:3]
+            R[H.RP_RADIUS] = 1.5 + 0.5 * u[3]
+            R[H.RP_RATE] = (0.4 + 0.4 * abs(u[4])) * (1.0 if u[4] >= 0.0 else -1.0)
+            R[H.RP_CLIMB] = 0.2 * u[5]
             x = self._initial_state(target, zero, zero, zero)
         R[L.RP_POS0:L.RP_POS0 + 3] = target
         return x, P, R

@@ -208,7 +208,8 @@ def _env_rate(env: Any, n: int, steps: int, repeat: int) -> float:
 
 def env_bench(quick: bool = False) -> dict[str, Any]:
     """Env-steps/s of the Gymnasium environments (``rotorlab.envs``) at 100 Hz control and
-    1 kHz physics: the batch-kernel vector env for ``ENV_SIZES`` sub-envs, beside
+    1 kHz physics: the batch-kernel vector env for ``ENV_SIZES`` sub-envs (and 1024 on all
+    threads), beside
     Gymnasium's ``SyncVectorEnv`` over the single env (``gymnasium.make``, its default
     wrappers included) at 64 and 1024, measured in the same run; per vehicle
     (``ENV_WORKLOADS``: the hover task)."""
@@ -230,6 +231,11 @@ def env_bench(quick: bool = False) -> dict[str, Any]:
             steps = (50 if quick else 300) if n < 1024 else (10 if quick else 100)
             env = RotorlabVectorEnv(n, **ENV_IDS[env_id], action=action)
             r["vector_env_steps_per_s"][str(n)] = _env_rate(env, n, steps, 3)
+        # the largest batch on all of numba's threads too (by default a period of 1,024
+        # vehicles is too little work to wake them: sim.external.PARALLEL_WORK)
+        env = RotorlabVectorEnv(1024, **ENV_IDS[env_id], action=action, parallel=True)
+        r["vector_env_steps_per_s_all_threads_1024"] = _env_rate(
+            env, 1024, 10 if quick else 100, 3)
         for n in (64, 1024):
             steps = (5 if quick else 20) if n == 1024 else (10 if quick else 50)
             sync = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, action=action)
@@ -251,6 +257,8 @@ def _print_env(res: dict[str, Any]) -> None:
         print(f"  {r['env_id']} (action={r['action']})")
         for n, rate in r["vector_env_steps_per_s"].items():
             print(f"    {'vector env, N=' + n:<26}{rate:>12.4g}")
+        print(f"    {'vector env, N=1024, all threads':<26}"
+              f"{r['vector_env_steps_per_s_all_threads_1024']:>12.4g}")
         for n, rate in r["sync_env_steps_per_s"].items():
             print(f"    {'SyncVectorEnv, N=' + n:<26}{rate:>12.4g}")
         print(f"    vector env / SyncVectorEnv at N=1024: {r['ratio_1024_to_sync']:.1f}x")

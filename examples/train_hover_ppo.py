@@ -7,9 +7,8 @@ only checks that this file compiles. Needs ``pip install 'rotorlab[gym]' stable-
 
 stable-baselines3 steps its own ``VecEnv`` API (same-step autoreset, terminal observations
 in ``info``), not Gymnasium's ``VectorEnv``, so this uses its ``make_vec_env`` over the
-single env; the batch-kernel vector env (``gymnasium.make_vec(...,
-vectorization_mode="vector_entry_point")``) serves learners written against Gymnasium's
-vector API.
+single env; the batch-kernel vector env (``gymnasium.make_vec(env_id, num_envs=N)``)
+serves learners written against Gymnasium's vector API.
 
     python examples/train_hover_ppo.py --steps 200000 --envs 8 --out out/ppo_hover
 """

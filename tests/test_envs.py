@@ -28,7 +28,7 @@ def test_every_id_is_registered_by_import_rotorlab_and_made_by_gymnasium():
         env = gym.make(env_id)
         assert env.unwrapped.config.vehicle == kw["vehicle"]
         assert env.unwrapped.config.task == kw["task"]
-        vec = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+        vec = gym.make_vec(env_id, num_envs=3)
         assert isinstance(vec.unwrapped, RotorlabVectorEnv) and vec.num_envs == 3
 
 
@@ -52,27 +52,6 @@ def test_vector_env_autoreset_mode_is_gymnasium_next_step():
     assert RotorlabVectorEnv.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
 
 
-def _run_singles(kwargs, n, seed, actions):
-    """What ``n`` single envs seeded ``seed + i`` return under ``actions`` ``(steps, n,
-    dim)``, reset as NEXT_STEP autoreset does: the step after an episode's end returns the
-    next episode's first observation, reward 0, not done."""
-    envs = [RotorlabEnv(**kwargs) for _ in range(n)]
-    obs = np.array([e.reset(seed=seed + i)[0] for i, e in enumerate(envs)])
-    done = np.zeros(n, dtype=bool)
-    out = []
-    for a in actions:
-        o, r = np.empty_like(obs), np.zeros(n)
-        te, tr = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        for i, e in enumerate(envs):
-            if done[i]:
-                o[i] = e.reset()[0]
-            else:
-                o[i], r[i], te[i], tr[i], _ = e.step(a[i])
-        done = te | tr
-        out.append((o, r, te, tr))
-    return obs, out
-
-
 @pytest.mark.parametrize("kwargs, n", [
     (dict(vehicle="quad", task="hover", action="rates", arena_radius=3.0,
           episode_seconds=0.15), 66),           # two groups of lanes
@@ -80,21 +59,28 @@ def _run_singles(kwargs, n, seed, actions):
           randomize={"mass": 0.2, "inertia": 0.1}), 5),
 ])
 def test_vector_env_transitions_equal_single_envs_with_the_same_seeds(kwargs, n):
+    """Against Gymnasium's own SyncVectorEnv over ``n`` single envs (its NEXT_STEP
+    autoreset, its seeding ``seed + i``): observations and rewards to 1e-12, the flags and
+    each episode's end status exactly."""
+    from rotorlab.envs.core import STATUS_LABELS
+
     steps, seed = 30, 7
-    rng = np.random.default_rng(3)
     vec = RotorlabVectorEnv(n, **kwargs)
+    sync = gym.vector.SyncVectorEnv([lambda: RotorlabEnv(**kwargs) for _ in range(n)])
     dim = vec.single_action_space.shape[0]
-    actions = rng.uniform(-1.0, 1.0, (steps, n, dim)).astype(np.float32)
-    obs0, expected = _run_singles(kwargs, n, seed, actions)
-    o, _ = vec.reset(seed=seed)
-    np.testing.assert_allclose(o, obs0, rtol=0, atol=1e-12)
+    actions = np.random.default_rng(3).uniform(-1.0, 1.0, (steps, n, dim)).astype(np.float32)
+    np.testing.assert_allclose(vec.reset(seed=seed)[0], sync.reset(seed=seed)[0], rtol=0,
+                               atol=1e-12)
     ends = resets = 0
-    for a, (eo, er, ete, etr) in zip(actions, expected):
-        o, r, te, tr, _ = vec.step(a)
+    for a in actions:
+        o, r, te, tr, info = vec.step(a)
+        eo, er, ete, etr, einfo = sync.step(a)
         np.testing.assert_allclose(o, eo, rtol=0, atol=1e-12)
         np.testing.assert_allclose(r, er, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(te, ete)
         np.testing.assert_array_equal(tr, etr)
+        for i in np.flatnonzero(te):
+            assert STATUS_LABELS[int(info["status"][i])] == einfo["status"][i] != "ok"
         ends += int(te.sum() + tr.sum())
         resets += int(np.sum((r == 0.0) & ~te & ~tr))
     assert ends > 0 and resets > 0       # both paths of the autoreset were taken

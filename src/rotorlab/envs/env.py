@@ -62,7 +62,7 @@ class RotorlabVectorEnv(VectorEnv):
     observation with reward 0. A bad action (wrong shape, NaN or inf, outside ``[-1, 1]``)
     is refused: ``ValueError`` naming the sub-environments, and no sub-environment is
     stepped. ``info["status"]``: kernel status codes, 0 unless terminated
-    (``core.STATUS_LABELS``)."""
+    (``core.STATUS_LABELS``); ``info["_status"]``: its mask, all true."""
 
     metadata: dict[str, Any] = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
@@ -115,4 +115,5 @@ class RotorlabVectorEnv(VectorEnv):
             term[idx] = trunc[idx] = False
             status[idx] = 0
         self._autoreset = term | trunc
-        return obs, reward, term, trunc, {"status": status}
+        return obs, reward, term, trunc, {"status": status,
+                                         "_status": np.ones(self.num_envs, dtype=bool)}

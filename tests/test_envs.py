@@ -231,8 +231,18 @@ def test_reward_weights_are_the_documented_terms():
     for _ in range(5):
         obs, r, *_ = env.step(np.full(6, 0.2, np.float32))
         assert r == pytest.approx(-2.0 * np.linalg.norm(4.0 * obs[0:3]), rel=1e-12)
-    with pytest.raises(ValueError, match="unknown key"):
-        RotorlabEnv(reward={"speed": 1.0})
+
+
+@pytest.mark.parametrize("kwargs, what", [
+    (dict(reward={"speed": 1.0}), "unknown key"),
+    (dict(control_rate=300.0), "must divide the plant's 1000 Hz"),
+    (dict(vehicle="tilt", action="rates"), "must be one of"),
+    (dict(task="loop"), "task must be one of"),
+    (dict(episode_seconds=-1.0), "positive"),
+])
+def test_a_bad_setting_is_a_value_error_saying_what_is_allowed(kwargs, what):
+    with pytest.raises(ValueError, match=what):
+        RotorlabEnv(**kwargs)
 
 
 def test_track_observation_follows_the_helix_reference():

@@ -231,6 +231,19 @@ def env_bench(quick: bool = False) -> dict[str, Any]:
             steps = (50 if quick else 300) if n < 1024 else (10 if quick else 100)
             env = RotorlabVectorEnv(n, **ENV_IDS[env_id], action=action)
             r["vector_env_steps_per_s"][str(n)] = _env_rate(env, n, steps, 3)
+        # what the kernel alone allows: the same vehicles' control periods (fresh
+        # episodes, hover actions) without the numpy around them (actions, observations,
+        # rewards, resets)
+        fleet, best = env.fleet, float("inf")
+        for _ in range(3):
+            env.reset(seed=0)
+            env.step(np.zeros(env.action_space.shape, np.float32))
+            t0 = time.perf_counter()
+            for _ in range(20):
+                fleet.stepper.advance(fleet.k, fleet.k + fleet.ctrl_every, False)
+                fleet.k += fleet.ctrl_every
+            best = min(best, time.perf_counter() - t0)
+        r["kernel_only_env_steps_per_s_1024"] = 1024 * 20 / best
         # the largest batch on all of numba's threads too (by default a period of 1,024
         # vehicles is too little work to wake them: sim.external.PARALLEL_WORK)
         env = RotorlabVectorEnv(1024, **ENV_IDS[env_id], action=action, parallel=True)
@@ -259,6 +272,7 @@ def _print_env(res: dict[str, Any]) -> None:
             print(f"    {'vector env, N=' + n:<26}{rate:>12.4g}")
         print(f"    {'vector env, N=1024, all threads':<26}"
               f"{r['vector_env_steps_per_s_all_threads_1024']:>12.4g}")
+        print(f"    {'kernel alone, N=1024':<26}{r['kernel_only_env_steps_per_s_1024']:>12.4g}")
         for n, rate in r["sync_env_steps_per_s"].items():
             print(f"    {'SyncVectorEnv, N=' + n:<26}{rate:>12.4g}")
         print(f"    vector env / SyncVectorEnv at N=1024: {r['ratio_1024_to_sync']:.1f}x")

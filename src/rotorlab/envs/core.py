@@ -22,12 +22,11 @@ import numpy as np
 
 from .. import layout as L
 from ..control.external import External
-from ..frames import euler_to_quat
 from ..params import derive
 from ..references import helix as H
 from ..references.base import REFERENCES
 from ..rotations import rotation_matrices
-from ..scenarios.objects import Scenario
+from ..scenarios.objects import Initial, Scenario
 from ..scenarios.scenario import load_scenario
 from ..sim.batch import perturbed_params
 from ..sim.external import Actuators, Stepper, Wrench, command_rows
@@ -165,10 +164,12 @@ class EnvConfig:
         object.__setattr__(self, "scaling", _dataclass_of(Scaling, self.scaling, "scaling"))
         object.__setattr__(self, "randomize", _dataclass_of(Randomization, self.randomize,
                                                             "randomize"))
-        for name in ("control_rate", "episode_seconds", "arena_radius", "max_speed"):
+        for name in ("control_rate", "episode_seconds", "arena_radius", "max_speed",
+                     "flip_deg"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
+
 
     @property
     def env_id(self) -> str:
@@ -220,7 +221,11 @@ class Fleet:
         self.rate_max = np.asarray(c.rate_max, dtype=np.float64)
         self.rate_gain = np.asarray(c.rate_gain, dtype=np.float64)
         self.dt = sc.dt
-        self.ctrl_every = max(1, int(round(1.0 / (c.control_rate * sc.dt))))
+        every = 1.0 / (c.control_rate * sc.dt)
+        if abs(every - round(every)) > 1e-9 or round(every) < 1:
+            raise ValueError(f"control_rate must divide the plant's {1 / sc.dt:g} Hz, got "
+                             f"{c.control_rate!r} Hz")
+        self.ctrl_every = int(round(every))
         self.control_dt = self.ctrl_every * self.dt
         self.max_steps = int(round(c.episode_seconds / self.control_dt))
         self.action_dim = {"actuators": 8 if self.tilting else 4,
@@ -251,13 +256,10 @@ class Fleet:
 
     def _initial_state(self, p: np.ndarray, v: np.ndarray, euler: np.ndarray,
                        omega: np.ndarray) -> np.ndarray:
-        x = np.zeros(L.NX)
-        x[L.PX:L.PX + 3] = p
-        x[L.VX:L.VX + 3] = v
-        x[L.QW:L.QZ + 1] = euler_to_quat(float(euler[0]), float(euler[1]), float(euler[2]))
-        x[L.WX:L.WX + 3] = omega
-        x[L.ROTOR0:L.ROTOR0 + L.NROTORS] = self.n_hover
-        return x
+        """The state (``layout.STATE``) at position ``p`` (m), velocity ``v`` (m/s), Euler
+        ZYX angles ``euler`` (rad), body rates ``omega`` (rad/s), rotors at hover speed."""
+        return Initial(position=tuple(p), velocity=tuple(v), attitude=tuple(euler),
+                       body_rates=tuple(omega)).state(self.scenario.vehicle)
 
     def _draw(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One episode's initial state, plant parameters and reference vector (the target

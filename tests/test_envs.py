@@ -32,6 +32,35 @@ def test_every_id_is_registered_by_import_rotorlab_and_made_by_gymnasium():
         assert isinstance(vec.unwrapped, RotorlabVectorEnv) and vec.num_envs == 3
 
 
+def test_run_after_import_runs_its_callback_after_the_module_and_only_once(tmp_path,
+                                                                         monkeypatch):
+    """What registers the ids after ``import gymnasium`` without ``import rotorlab``
+    importing it, on a module made here: not run before the import, run once after it
+    (with the module complete), the module's own attributes intact, and the finder gone."""
+    from rotorlab.envs import run_after_import
+
+    (tmp_path / "rl_after_import_probe.py").write_text("VALUE = 42\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    seen: list = []
+
+    def first() -> None:
+        seen.append(sys.modules["rl_after_import_probe"].VALUE)
+
+    run_after_import("rl_after_import_probe", first)
+    run_after_import("rl_after_import_probe", first)                 # the same: once
+    run_after_import("rl_after_import_probe", lambda: seen.append("other"))
+    assert seen == []
+    import rl_after_import_probe
+
+    assert seen == [42, "other"] and rl_after_import_probe.VALUE == 42
+    assert rl_after_import_probe.__spec__.loader.get_filename().endswith("probe.py")
+    assert not any(getattr(f, "name", None) == "rl_after_import_probe"
+                   for f in sys.meta_path)
+    run_after_import("rl_after_import_probe", lambda: seen.append("now"))   # imported
+    assert seen == [42, "other", "now"]
+    monkeypatch.delitem(sys.modules, "rl_after_import_probe")
+
+
 def test_register_envs_without_gymnasium_says_so_and_raises_nothing(monkeypatch):
     monkeypatch.setitem(sys.modules, "gymnasium.envs.registration", None)
     assert register_envs() is False

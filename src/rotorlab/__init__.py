@@ -50,7 +50,7 @@ __all__ = [
     "trim", "wrench_matrix",
 ]
 
-# the Gymnasium environments (rotorlab.envs), when gymnasium is installed
-from .envs import register_envs as _register_envs  # noqa: E402
+# the Gymnasium environments (rotorlab.envs), registered when gymnasium is imported
+from .envs import register_when_imported as _register_envs  # noqa: E402
 
 _register_envs()

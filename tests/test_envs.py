@@ -101,7 +101,9 @@ def test_vector_env_transitions_equal_single_envs_with_the_same_seeds(kwargs, n)
     np.testing.assert_allclose(vec.reset(seed=seed)[0], sync.reset(seed=seed)[0], rtol=0,
                                atol=1e-12)
     ends = resets = 0
-    for a in actions:
+    for k, a in enumerate(actions):
+        if k == 25:          # a reset without a seed: each goes on with its own generator
+            np.testing.assert_allclose(vec.reset()[0], sync.reset()[0], rtol=0, atol=1e-12)
         o, r, te, tr, info = vec.step(a)
         eo, er, ete, etr, einfo = sync.step(a)
         np.testing.assert_allclose(o, eo, rtol=0, atol=1e-12)

@@ -82,7 +82,9 @@ class RotorlabVectorEnv(VectorEnv):
     def reset(self, *, seed: int | list[int | None] | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every sub-environment; ``seed``: an int (sub-environment ``i`` gets
-        ``seed + i``, as ``SyncVectorEnv`` seeds its envs) or one seed per sub-environment."""
+        ``seed + i``, as ``SyncVectorEnv`` seeds its envs), one seed per sub-environment,
+        or ``None``: each goes on drawing from its own generator (a ``None`` in the list
+        too)."""
         if seed is None:
             seeds: list[int | None] = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
@@ -92,9 +94,10 @@ class RotorlabVectorEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"{self.config.name}: reset(seed=...) takes an int or "
                                  f"{self.num_envs} seeds, got {len(seeds)}")
-        if seed is not None:
+        if seeds[0] is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
-        self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._rngs = [rng if s is None else seeding.np_random(s)[0]
+                      for rng, s in zip(self._rngs, seeds)]
         self.fleet.reset(self._all, self._rngs)
         self._autoreset[:] = False
         return self.fleet.observe()[0], {}

@@ -269,12 +269,12 @@ def _print_env(res: dict[str, Any]) -> None:
         r = res[vehicle]
         print(f"  {r['env_id']} (action={r['action']})")
         for n, rate in r["vector_env_steps_per_s"].items():
-            print(f"    {'vector env, N=' + n:<26}{rate:>12.4g}")
-        print(f"    {'vector env, N=1024, all threads':<26}"
+            print(f"    {'vector env, N=' + n:<34}{rate:>12.4g}")
+        print(f"    {'vector env, N=1024, all threads':<34}"
               f"{r['vector_env_steps_per_s_all_threads_1024']:>12.4g}")
-        print(f"    {'kernel alone, N=1024':<26}{r['kernel_only_env_steps_per_s_1024']:>12.4g}")
+        print(f"    {'kernel alone, N=1024':<34}{r['kernel_only_env_steps_per_s_1024']:>12.4g}")
         for n, rate in r["sync_env_steps_per_s"].items():
-            print(f"    {'SyncVectorEnv, N=' + n:<26}{rate:>12.4g}")
+            print(f"    {'SyncVectorEnv, N=' + n:<34}{rate:>12.4g}")
         print(f"    vector env / SyncVectorEnv at N=1024: {r['ratio_1024_to_sync']:.1f}x")
 
 

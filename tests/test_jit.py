@@ -133,7 +133,7 @@ def test_key_of_the_package(tmp_path: Path) -> None:
                    "references.circle", "disturbances.wrench", "registry"):
         assert f"rotorlab.{needed}" in modules
     for left_out in ("cli", "bench", "analysis.output", "analysis.plots", "sim.simulate",
-                     "sim.batch"):
+                     "sim.batch", "envs", "envs.core", "envs.env", "rotations"):
         assert f"rotorlab.{left_out}" not in modules
 
     def key_now() -> str:

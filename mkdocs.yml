@@ -50,6 +50,7 @@ nav:
   - Controllers and allocation: controllers.md
   - Trim and linear models: linear.md
   - Extending: extending.md
+  - Gymnasium environments: envs.md
   - Results: results.md
   - Performance: performance.md
   - Examples: examples.md

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, Callable
 
 import numpy as np
@@ -29,6 +30,7 @@ from .closed_loop import run_batch
 from .external import fly_external
 from .results import BatchResult, reference_at
 from .simulate import limits_vector, make_scenario
+from .uncertainty import Distribution, draw
 
 
 _SRC = "simulate_batch"
@@ -271,42 +273,52 @@ def _check_draw(src: str, scenario: Any, rng: Any) -> None:
                "a numpy.random.Generator (np.random.default_rng(seed))")
 
 
-def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator, *,
+def perturbed_params(scenario: Scenario, n: int, rng: np.random.Generator,
+                     vary: Mapping[str, str | Distribution] | None = None, *,
                      mass: float = 0.0, inertia: float = 0.0, arm_length: float = 0.0,
                      k_f: float = 0.0, k_m: float = 0.0) -> np.ndarray:
-    """``(n, NP)`` plant parameters with each named quantity scaled by ``1 + s u``, ``u``
-    uniform in [-1, 1] drawn from ``rng`` (relative spread ``s``; inertia: all three axes by
-    independent draws).
+    """``(n, NP)`` plant parameters of the scenario's vehicle with some parameters drawn
+    per vehicle from ``rng``, derived slots recomputed (``params.derive``).
 
-    Every quantity is positive, so each spread must lie in ``0 <= s < 1``: a spread of 1 or
-    more could draw a zero or negative mass, inertia, arm or coefficient, which the plant
-    does not reject. Anything else raises ``ConfigError("perturbed_params", <argument>,
-    ...)``, before any number is drawn.
+    Args:
+        vary: ``{key: distribution}``, any key of ``rotorlab.sim.uncertainty.VARIABLE``
+            (the packed parameter names, e.g. ``"mass"``, ``"izz"``, ``"tilt_max"`` in rad)
+            and a distribution in its grammar (``"uniform:rel:-0.1:0.1"``,
+            ``"normal:abs:0.02"``: ``rotorlab.sim.uncertainty``), drawn in the order given.
+        mass, inertia, arm_length, k_f, k_m: the shorthand of a relative uniform spread
+            ``s``, each value scaled by ``1 + u``, ``u`` uniform in [-s, s] (``inertia``: the
+            three axes by independent draws): ``mass=0.1`` is ``vary={"mass":
+            "uniform:rel:-0.1:0.1"}``. Drawn first, in this order, then ``vary``.
+
+    Every shorthand spread is a positive quantity's, so it must lie in ``0 <= s < 1``: a
+    spread of 1 or more could draw a zero or negative mass, inertia, arm or coefficient.
+    A key given both ways, an unknown key, a bad distribution or one that can reach a value
+    the vehicle does not allow raises ``ConfigError("perturbed_params", <key>, ...)``,
+    before any number is drawn (a normal draw that does is refused after it).
     """
     src = "perturbed_params"
     _check_draw(src, scenario, rng)
     n = V.integer(src, "n", n, nonneg=True)
     spreads = {"mass": mass, "inertia": inertia, "arm_length": arm_length, "k_f": k_f,
                "k_m": k_m}
+    specs: dict[str, str] = {}
     for name, s in spreads.items():
         s = V.real(src, name, s, nonneg=True)
         if s >= 1.0:
             raise ConfigError(src, name, f"relative spread must be below 1 (1 + s u with u "
                               f"in [-1, 1] would reach {1.0 - s:g} times the nominal value), "
                               f"got {V.show(spreads[name])}")
-    P = np.tile(scenario.params, (n, 1))
-
-    def scale(idx: int, s: float) -> None:
         if s:
-            P[:, idx] *= 1.0 + s * rng.uniform(-1.0, 1.0, n)
-
-    scale(L.P_MASS, mass)
-    for i in (L.P_IXX, L.P_IYY, L.P_IZZ):
-        scale(i, inertia)
-    scale(L.P_ARM, arm_length)
-    scale(L.P_KF, k_f)
-    scale(L.P_KM, k_m)
-    return P
+            for key in (("ixx", "iyy", "izz") if name == "inertia" else (name,)):
+                specs[key] = f"uniform:rel:{-s!r}:{s!r}"
+    if vary is not None:
+        V.instance(src, "vary", vary, Mapping, "a mapping of parameter names to "
+                   "distributions")
+        for key, d in vary.items():
+            if key in specs:
+                raise ConfigError(src, key, "given both in vary and as a spread argument")
+            specs[key] = d   # type: ignore[assignment]
+    return draw(src, scenario.params, n, rng, specs)
 
 
 def random_targets(scenario: Scenario, n: int, rng: np.random.Generator, *,

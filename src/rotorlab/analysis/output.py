@@ -46,6 +46,10 @@ TABLE_FILES = tuple(f"trajectory.{fmt}" for fmt in FORMATS)
 """The trajectory in each format ``--formats`` can ask for: a run's own files too, so that a
 later run into the folder, in whatever formats, replaces them with the rest."""
 
+STUDY_FILES = ("summary.json",) + tuple(f"vehicles.{fmt}" for fmt in FORMATS)
+"""The files of a Monte Carlo or sweep folder (``rotorlab.studies``; figures are ``*.png``
+beside them)."""
+
 DERIVED_FILES = ("animation.gif", "animation.mp4", "report.html")
 """Files that ``rotorlab animate`` and ``rotorlab report`` add to a run's folder; a run
 into the folder replaces them with the rest."""
@@ -63,7 +67,8 @@ _TEMP = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-[0-9a-f]{8}")
 
 def _is_output_file(entry: os.DirEntry[str]) -> bool:
     return ((entry.name in OUTPUT_FILES or entry.name in TABLE_FILES
-             or entry.name in DERIVED_FILES or entry.name.endswith(".png"))
+             or entry.name in DERIVED_FILES or entry.name in STUDY_FILES
+             or entry.name.endswith(".png"))
             and entry.is_file(follow_symlinks=False))
 
 
@@ -300,6 +305,19 @@ def write_outputs(result: Any, out_dir: str, plots: bool = True,
     Raises :class:`ConfigError` (naming ``out_dir`` and ``--out``) when the folder cannot be
     written, and when another run holds it for more than ``lock_timeout`` s."""
     formats = check_formats(formats)
+    return write_folder(out_dir, lambda tmp: _write_files(result, tmp, plots, formats),
+                        lock_timeout)
+
+
+def write_folder(out_dir: str, fill: Callable[[str], list[str]],
+                 lock_timeout: float = LOCK_TIMEOUT) -> list[str]:
+    """Replace the output folder ``out_dir`` as a whole by what ``fill(folder)`` writes into
+    a new temporary folder (it returns the paths it wrote): under the folder's lock, the new
+    set takes the old one's place only once ``fill`` has returned, so an error in it (or a
+    kill) leaves the previous set and no partial one. Returns the paths as ``out_dir/NAME``.
+
+    Raises :class:`ConfigError` (naming ``out_dir`` and ``--out``) as
+    :func:`write_outputs` does."""
     target = check_out_dir(out_dir)
     parent, name = os.path.split(target)
     try:
@@ -310,7 +328,7 @@ def write_outputs(result: Any, out_dir: str, plots: bool = True,
             tmp = _unique(parent, name, "tmp")
             os.mkdir(tmp)
             try:
-                written = _write_files(result, tmp, plots, formats)
+                written = fill(tmp)
                 _swap_in(tmp, target)
             except BaseException:
                 shutil.rmtree(tmp, ignore_errors=True)

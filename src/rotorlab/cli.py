@@ -1,5 +1,5 @@
-"""``rotorlab`` command line: list, run, params, design, trim, linearize, bench, animate,
-report.
+"""``rotorlab`` command line: list, run, montecarlo, sweep, params, design, trim, linearize,
+bench, animate, report.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
 ``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
@@ -347,6 +347,107 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _assignments(source: str, items: Sequence[str] | None, example: str) -> dict[str, str]:
+    """``{KEY: VALUE}`` of repeated ``--vary`` / ``--grid`` options (``KEY=VALUE``); a key
+    given twice or none at all is bad input."""
+    from .sim.uncertainty import parse_assignment
+
+    out: dict[str, str] = {}
+    for text in items or []:
+        key, value = parse_assignment(source, text)
+        if key in out:
+            raise ConfigError(source, key, "given twice")
+        out[key] = value
+    if not out:
+        raise ConfigError(source, "(none)", f"give at least one, e.g. {source} {example}")
+    return out
+
+
+def _study_scenario(args: argparse.Namespace) -> Any:
+    from .scenarios.scenario import load_scenario
+
+    return load_scenario(args.scenario, args.set or [], duration=args.duration, dt=args.dt)
+
+
+def _print_study(study: Any, wall: float, out: str) -> None:
+    s = study.summary
+    counts = ", ".join(f"{k} {v}" for k, v in s["status_counts"].items())
+    print(f"{s['study']} of {s['scenario']}: {s['vehicles']} vehicles, success rate "
+          f"{s['success_rate']:.3f} ({counts})")
+    print(f"  {'metric':<26}{'p5':>12}{'p50':>12}{'p95':>12}  unit")
+    for k, m in s["metrics"].items():
+        if m["n"]:
+            print(f"  {k:<26}{m['p5']:>12.4g}{m['p50']:>12.4g}{m['p95']:>12.4g}  {m['unit']}")
+    print(f"  flown in {wall:.2f} s; files in {out}/")
+
+
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    from .analysis.output import check_out_dir
+    from .studies.montecarlo import montecarlo
+
+    with _checking_input():
+        sc = _study_scenario(args)
+        vary = _assignments("--vary", args.vary, "mass=normal:rel:0.05")
+        out = args.out if args.out is not None else default_out(sc.name + "-montecarlo")
+        check_out_dir(out)
+    with _held_warnings():
+        t0 = time.perf_counter()
+        study = montecarlo(sc, args.n, seed=args.seed, vary=vary, redesign=args.redesign,
+                           sample_period=args.sample_period, source="--vary")
+        wall = time.perf_counter() - t0
+        study.write(out, plots=not args.no_plots)
+    _print_study(study, wall, out)
+    return EXIT_OK
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .analysis.output import check_out_dir
+    from .studies.sweep import sweep
+
+    with _checking_input():
+        sc = _study_scenario(args)
+        grid = _assignments("--grid", args.grid, "mass=1.2:1.6:5")
+        out = args.out if args.out is not None else default_out(sc.name + "-sweep")
+        check_out_dir(out)
+    with _held_warnings():
+        t0 = time.perf_counter()
+        study = sweep(sc, grid, scheduler=args.scheduler, redesign=args.redesign,
+                      sample_period=args.sample_period, source="--grid",
+                      connect_timeout=args.connect_timeout)
+        wall = time.perf_counter() - t0
+        study.write(out, plots=not args.no_plots)
+    _print_study(study, wall, out)
+    return EXIT_OK
+
+
+def _positive_int(text: str) -> int:
+    """An argparse type: a whole number of at least 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {text!r}")
+    return v
+
+
+def _study_options(s: argparse.ArgumentParser) -> None:
+    """The options ``montecarlo`` and ``sweep`` share."""
+    s.add_argument("scenario", metavar="NAME_OR_PATH")
+    s.add_argument("--out", metavar="DIR", help="output folder (default out/NAME-STUDY)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario key (dotted path), repeatable")
+    s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
+    s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
+    s.add_argument("--sample-period", type=_finite, metavar="S",
+                   help="s between the samples the metrics are taken from (default 0.01, "
+                        "or the scenario's when coarser)")
+    s.add_argument("--redesign", action="store_true",
+                   help="design each vehicle's controller for its own parameters (default: "
+                        "the nominal vehicle's controller for all)")
+    s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``rotorlab`` command."""
     p = _Parser(prog="rotorlab", description="Model, control and simulate quadrotors "
@@ -368,6 +469,37 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="run even above the step and memory limits (ROTORLAB_MAX_MEMORY_GB)")
     s.set_defaults(func=_cmd_run)
+    s = sub.add_parser(
+        "montecarlo", help="many vehicles with uncertain parameters: a table of metrics",
+        description="Fly N vehicles of a scenario, each with its parameters drawn from "
+        "--vary, on the batch kernel; write vehicles.csv (and .parquet with pyarrow), "
+        "summary.json and figures (docs/montecarlo.md). Wind, turbulence and sensor noise "
+        "do not exist yet: there is no --wind.")
+    _study_options(s)
+    s.add_argument("--n", type=_positive_int, required=True, metavar="N",
+                   help="number of vehicles")
+    s.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    s.add_argument("--vary", action="append", metavar="KEY=DIST",
+                   help="a parameter and its distribution, repeatable: uniform:rel|abs:LO:HI "
+                        "or normal:rel|abs:SIGMA, e.g. mass=normal:rel:0.05, "
+                        "izz=uniform:rel:-0.2:0.2 (keys: packed parameter names, SI, rad)")
+    s.set_defaults(func=_cmd_montecarlo)
+    s = sub.add_parser(
+        "sweep", help="a grid of parameter values, on Dask: a table of metrics",
+        description="Fly every combination of the --grid values, chunks of vehicles as "
+        "tasks on Dask (an in-process LocalCluster, or --scheduler); write vehicles.csv, "
+        "summary.json and figures, a heatmap for two keys (docs/montecarlo.md). Without "
+        "dask installed it runs locally and says so.")
+    _study_options(s)
+    s.add_argument("--grid", action="append", metavar="KEY=START:STOP:N",
+                   help="N values from START to STOP of a parameter, repeatable (rows: "
+                        "every combination, the first key slowest)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a running Dask scheduler (tcp://host:8786); default: an "
+                        "in-process LocalCluster")
+    s.add_argument("--connect-timeout", type=_finite, default=10.0, metavar="S",
+                   help="s to wait for --scheduler (default 10)")
+    s.set_defaults(func=_cmd_sweep)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")
     s.set_defaults(func=_cmd_params)

@@ -3,9 +3,11 @@
 * ``histograms.png``: one panel per metric, the histogram of its values over the vehicles
   that completed (the six axes' settling times share one panel, as do their overshoots);
 * ``scatter_KEY.png`` for each varied parameter: the same panels against the parameter,
-  completed vehicles as dots, failed ones (where the metric exists) as red crosses;
+  completed vehicles as dots, failed ones (where the metric exists) as red crosses (not for
+  a sweep over two parameters, whose heatmap shows the same);
 * ``heatmap.png`` for a sweep over two parameters: the status, the worst axis's settling
-  time and overshoot, and each other metric over the grid (failed vehicles left blank).
+  time and overshoot, and the metrics of ``_HEATMAP`` over the grid (failed vehicles left
+  blank).
 
 Metrics without a finite value are left out. Units as in ``studies.runs.METRICS``.
 """
@@ -25,6 +27,12 @@ from .runs import METRICS
 
 _GROUPS = {"settling time [s]": [f"{a}_settling_time_s" for a in AXES],
            "overshoot [%]": [f"{a}_overshoot_pct" for a in AXES]}
+
+
+_HEATMAP = ("position_error_max_m", "final_position_error_m", "final_attitude_error_rad",
+            "peak_rotor_speed_rad_s", "peak_tilt_deg", "time_saturated_s")
+"""The single metrics a heatmap shows (beside the status and the worst axis's settling
+time and overshoot)."""
 
 
 def _label(key: str) -> str:
@@ -87,7 +95,8 @@ def write_study_figures(study: Any, folder: str) -> list[str]:
         _style(ax, label, "vehicles")
     fig.suptitle(title, fontsize=10)
     paths.append(_save(plt, fig, folder, "histograms"))
-    for p in study.varied:
+    # a 2-D sweep's heatmap shows each metric against both keys: no scatter plots then
+    for p in study.varied if len(study.grid) != 2 else ():
         fig, axs = _grid(plt, len(panels))
         for ax, (label, ks) in zip(axs, panels):
             for k in ks:
@@ -104,6 +113,8 @@ def write_study_figures(study: Any, folder: str) -> list[str]:
         (kx, vx), (ky, vy) = study.grid.items()
         maps = [("status (0: ok)", t["status"])]
         for label, ks in panels:
+            if len(ks) == 1 and ks[0] not in _HEATMAP:
+                continue
             with np.errstate(all="ignore"):
                 worst = np.max(np.column_stack([t[k] for k in ks]), axis=1)
             maps.append((label if len(ks) == 1 else "worst axis " + label,

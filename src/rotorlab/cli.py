@@ -381,43 +381,42 @@ def _print_study(study: Any, wall: float, out: str) -> None:
     print(f"  flown in {wall:.2f} s; files in {out}/")
 
 
-def _cmd_montecarlo(args: argparse.Namespace) -> int:
+def _cmd_study(args: argparse.Namespace, option: str, example: str,
+               run: Any) -> int:
+    """``montecarlo`` and ``sweep``: load and check everything (the scenario, each
+    ``option`` KEY=VALUE, the output folder) before ``run(scenario, {KEY: VALUE})`` flies,
+    then write the folder and print the summary."""
     from .analysis.output import check_out_dir
-    from .studies.montecarlo import montecarlo
 
     with _checking_input():
         sc = _study_scenario(args)
-        vary = _assignments("--vary", args.vary, "mass=normal:rel:0.05")
-        out = args.out if args.out is not None else default_out(sc.name + "-montecarlo")
+        given = _assignments(option, getattr(args, option[2:]), example)
+        out = args.out if args.out is not None else default_out(f"{sc.name}-{args.command}")
         check_out_dir(out)
     with _held_warnings():
         t0 = time.perf_counter()
-        study = montecarlo(sc, args.n, seed=args.seed, vary=vary, redesign=args.redesign,
-                           sample_period=args.sample_period, source="--vary")
+        study = run(sc, given)
         wall = time.perf_counter() - t0
         study.write(out, plots=not args.no_plots)
     _print_study(study, wall, out)
     return EXIT_OK
+
+
+def _cmd_montecarlo(args: argparse.Namespace) -> int:
+    from .studies.montecarlo import montecarlo
+
+    return _cmd_study(args, "--vary", "mass=normal:rel:0.05", lambda sc, vary: montecarlo(
+        sc, args.n, seed=args.seed, vary=vary, redesign=args.redesign,
+        sample_period=args.sample_period, source="--vary"))
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .analysis.output import check_out_dir
     from .studies.sweep import sweep
 
-    with _checking_input():
-        sc = _study_scenario(args)
-        grid = _assignments("--grid", args.grid, "mass=1.2:1.6:5")
-        out = args.out if args.out is not None else default_out(sc.name + "-sweep")
-        check_out_dir(out)
-    with _held_warnings():
-        t0 = time.perf_counter()
-        study = sweep(sc, grid, scheduler=args.scheduler, redesign=args.redesign,
-                      sample_period=args.sample_period, source="--grid",
-                      connect_timeout=args.connect_timeout)
-        wall = time.perf_counter() - t0
-        study.write(out, plots=not args.no_plots)
-    _print_study(study, wall, out)
-    return EXIT_OK
+    return _cmd_study(args, "--grid", "mass=1.2:1.6:5", lambda sc, grid: sweep(
+        sc, grid, scheduler=args.scheduler, redesign=args.redesign,
+        sample_period=args.sample_period, source="--grid",
+        connect_timeout=args.connect_timeout))
 
 
 def _positive_int(text: str) -> int:
@@ -431,21 +430,27 @@ def _positive_int(text: str) -> int:
     return v
 
 
-def _study_options(s: argparse.ArgumentParser) -> None:
-    """The options ``montecarlo`` and ``sweep`` share."""
+def _scenario_options(s: argparse.ArgumentParser, default_out: str) -> None:
+    """The options ``run``, ``montecarlo`` and ``sweep`` share: the scenario, where its
+    files go, its overrides, and whether to draw figures."""
     s.add_argument("scenario", metavar="NAME_OR_PATH")
-    s.add_argument("--out", metavar="DIR", help="output folder (default out/NAME-STUDY)")
+    s.add_argument("--out", metavar="DIR", help=f"output folder (default {default_out})")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scenario key (dotted path), repeatable")
     s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
     s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
+    s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+
+
+def _study_options(s: argparse.ArgumentParser) -> None:
+    """The options ``montecarlo`` and ``sweep`` share."""
+    _scenario_options(s, "out/NAME-STUDY")
     s.add_argument("--sample-period", type=_finite, metavar="S",
                    help="s between the samples the metrics are taken from (default 0.01, "
                         "or the scenario's when coarser)")
     s.add_argument("--redesign", action="store_true",
                    help="design each vehicle's controller for its own parameters (default: "
                         "the nominal vehicle's controller for all)")
-    s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -456,13 +461,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("list", help="built-in scenarios")
     s.set_defaults(func=_cmd_list)
     s = sub.add_parser("run", help="run a built-in scenario or a scenario TOML file")
-    s.add_argument("scenario", metavar="NAME_OR_PATH")
-    s.add_argument("--out", metavar="DIR", help="output folder (default out/NAME)")
-    s.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override a scenario key (dotted path), repeatable")
-    s.add_argument("--duration", type=float, metavar="S", help="simulated time, s")
-    s.add_argument("--dt", type=float, metavar="S", help="integration step, s")
-    s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    _scenario_options(s, "out/NAME")
     s.add_argument("--formats", default="csv", metavar="LIST",
                    help="trajectory file formats, comma-separated: csv, npz, mat, parquet "
                         "(default csv)")

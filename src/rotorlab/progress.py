@@ -1,6 +1,6 @@
 """Progress bars (tqdm, the optional ``progress`` extra) for work that takes a while: a
-single run, a batch, the frames of an animation. One helper, :func:`progress_bar`, serves
-them all, and the batch, Monte Carlo and sweep work to come.
+single run, a batch, a Monte Carlo or sweep (``rotorlab.studies``), the frames of an
+animation. One helper, :func:`progress_bar`, serves them all.
 
 A bar is drawn on stderr, only when stderr is a terminal, only once the work has taken
 :data:`DELAY` s (a short run shows nothing), and only when tqdm is installed. It is updated

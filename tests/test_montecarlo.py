@@ -9,6 +9,7 @@ percentiles of it; bad input is one line and exit 2.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -119,9 +120,12 @@ def test_each_row_is_the_single_run_of_that_vehicle():
 
 
 def test_cli_writes_the_table_summary_and_figures(capsys, tmp_path):
+    """Vehicles whose own rotor_speed_max is below what their redesigned controller asks
+    fail (rotor_saturation = "fail"); the summary's rate and percentiles are of the CSV."""
     out = tmp_path / "mc"
-    rc, stdout, err = call(capsys, "montecarlo", SC, "--n", "5", "--seed", "1",
-                           "--duration", "0.5", "--vary", "mass=uniform:rel:-0.3:0.3",
+    rc, stdout, err = call(capsys, "montecarlo", SC, "--n", "6", "--seed", "1",
+                           "--duration", "0.5", "--set", "limits.rotor_saturation=fail",
+                           "--vary", "rotor_speed_max=uniform:abs:-200:1500", "--redesign",
                            "--out", str(out))
     assert rc == 0, err
     assert "success rate" in stdout
@@ -129,13 +133,18 @@ def test_cli_writes_the_table_summary_and_figures(capsys, tmp_path):
     col = {n: table[:, j] for j, n in enumerate(names)}
     s = json.loads((out / "summary.json").read_text())
     ok = col["status"] == 0
+    assert 0 < ok.sum() < 6                       # some completed, some did not
+    assert np.all(col["simulated_s"][~ok] < 0.5)
     assert s["success_rate"] == pytest.approx(ok.mean())
-    assert s["n"] == 5 and s["seed"] == 1 and s["vary"] == {"mass": "uniform:rel:-0.3:0.3"}
-    v = col["peak_tilt_deg"][ok]
-    got = s["metrics"]["peak_tilt_deg"]
+    assert s["status_counts"] == {"ok": int(ok.sum()), "rotor_overspeed": int((~ok).sum())}
+    assert s["n"] == 6 and s["seed"] == 1 and s["redesign"] is True
+    assert s["vary"] == {"rotor_speed_max": "uniform:abs:-200.0:1500.0"}
+    v = col["final_position_error_m"][ok]
+    got = s["metrics"]["final_position_error_m"]
+    assert got["n"] == ok.sum()
     assert [got["p5"], got["p50"], got["p95"]] == pytest.approx(
-        list(np.percentile(v, [5, 50, 95])))
-    assert {"histograms.png", "scatter_mass.png"} <= set(os.listdir(out))
+        list(np.percentile(v, [5, 50, 95])), rel=1e-12)
+    assert {"histograms.png", "scatter_rotor_speed_max.png"} <= set(os.listdir(out))
 
 
 def _one_line(err: str, *names: str) -> None:
@@ -164,3 +173,26 @@ def test_cli_bad_vary_is_one_line_and_exit_2(capsys, tmp_path, vary, names):
     assert rc == 2
     _one_line(err, *names)
     assert not out.exists()
+
+
+def test_the_progress_bar_moves_per_chunk_and_changes_nothing(short, monkeypatch):
+    from rotorlab import progress
+    from rotorlab.studies import runs
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    vary = {"mass": "uniform:rel:-0.1:0.1"}
+    quiet = rl.montecarlo(short, 150, seed=5, vary=vary, chunk=64, progress=False)
+    monkeypatch.setattr(progress, "DELAY", 0.0)
+    sizes = []
+    real = runs.fly
+    monkeypatch.setattr(runs, "fly", lambda sc, P, r: sizes.append(len(P)) or real(sc, P, r))
+    term = Terminal()
+    monkeypatch.setattr("sys.stderr", term)
+    shown = rl.montecarlo(short, 150, seed=5, vary=vary, chunk=64)
+    assert sizes == [64, 64, 22]
+    assert "montecarlo" in term.getvalue() and "/150 " in term.getvalue()
+    for k in quiet.table:
+        np.testing.assert_array_equal(shown.table[k], quiet.table[k])

@@ -18,8 +18,8 @@ from .. import validation as V
 from ..errors import ConfigError
 from ..scenarios.objects import Scenario
 from ..sim.uncertainty import Distribution, draw, parse
-from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, fly_local, sampled,
-                   scenario_of, summarize)
+from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, fitted_chunk,
+                   fly_local, sampled, scenario_of, summarize)
 
 
 def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
@@ -58,7 +58,7 @@ def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
     if n < 1:
         raise ConfigError(src, "n", f"must be at least 1, got {n}")
     seed = V.integer(src, "seed", seed, nonneg=True)
-    chunk = check_chunk(src, chunk)
+    chunk = fitted_chunk(sc, check_chunk(src, chunk))
     V.instance(src, "vary", vary, Mapping, "a mapping of parameter names to distributions")
     if not vary:
         raise ConfigError(source, "vary", "give at least one parameter to vary, e.g. "

@@ -41,7 +41,7 @@ time's resolution)."""
 DEFAULT_CHUNK = 256
 """Vehicles flown per kernel call (a Dask task with ``sweep``): a whole number of the
 kernel's groups (``layout.LANES``); one chunk of a 10 s run at 0.01 s holds about 120 MB
-of recordings."""
+of recordings (a longer run flies smaller chunks: :func:`fitted_chunk`)."""
 
 METRICS: dict[str, tuple[str, str]] = {
     "status": ("-", "how the run ended: 0 ok, 1 nonfinite, 2 rotor_overspeed, 3 flip, "
@@ -167,6 +167,18 @@ def check_chunk(source: str, chunk: Any) -> int:
         raise ConfigError(source, "chunk", f"must be a positive multiple of {L.LANES} "
                           f"(the kernel's group of vehicles), got {c}")
     return c
+
+
+CHUNK_MEMORY = 256e6
+"""Bytes of recordings one chunk may hold: a long scenario flies smaller chunks."""
+
+
+def fitted_chunk(sc: Scenario, chunk: int) -> int:
+    """``chunk``, made smaller (a multiple of ``layout.LANES``, at least one group) when its
+    recordings at the scenario's sample period would pass :data:`CHUNK_MEMORY`."""
+    per_vehicle = (sc.n_steps // sc.sample_every + 2) * (L.NX + L.NU + L.NR + L.NAUX) * 8
+    fit = int(CHUNK_MEMORY // per_vehicle) // L.LANES * L.LANES
+    return max(L.LANES, min(chunk, fit))
 
 
 def fly_local(sc: Scenario, P: np.ndarray, redesign: bool, chunk: int, desc: str,

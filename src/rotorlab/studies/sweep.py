@@ -29,8 +29,8 @@ from ..params import derive
 from ..progress import progress_bar
 from ..scenarios.objects import Scenario
 from ..sim.uncertainty import index, unit, violations
-from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, chunks, concat, fly,
-                   fly_local, sampled, scenario_of, summarize)
+from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, chunks, concat,
+                   fitted_chunk, fly, fly_local, sampled, scenario_of, summarize)
 
 CONNECT_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler before giving up."""
@@ -154,7 +154,7 @@ def sweep(scenario: Scenario | str, grid: Mapping[str, str | Sequence[float]], *
     """
     src = "sweep"
     sc = sampled(scenario_of(scenario, src), sample_period)
-    chunk = check_chunk(src, chunk)
+    chunk = fitted_chunk(sc, check_chunk(src, chunk))
     P, values = grid_params(source, sc.params, grid)
     desc = f"{sc.name} sweep"
     if client is not None:

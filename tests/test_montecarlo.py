@@ -164,8 +164,9 @@ def _one_line(err: str, *names: str) -> None:
     ("mass=gauss:0.1", ["--vary", "mass", "not a distribution"]),
     ("mass=normal:abs:5", ["--vary", "mass", "drew", "vehicle"]),
     ("mass", ["--vary", "KEY=VALUE"]),
+    ("rotor_speed_max=uniform:abs:-500:0", ["--vary", "rotor_speed", "initial state"]),
 ], ids=["min-above-max", "negative-sigma", "unknown-key", "spin-sign", "reaches-zero",
-        "tilt-past-90", "grammar", "normal-draws-negative", "no-equals"])
+        "tilt-past-90", "grammar", "normal-draws-negative", "no-equals", "below-hover"])
 def test_cli_bad_vary_is_one_line_and_exit_2(capsys, tmp_path, vary, names):
     out = tmp_path / "mc"
     rc, _, err = call(capsys, "montecarlo", SC, "--n", "40", "--duration", "0.1",

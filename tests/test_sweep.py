@@ -36,9 +36,10 @@ def test_sweep_on_a_two_worker_cluster_equals_one_local_batch():
     rows = list(itertools.product(np.linspace(1.0, 1.8, 3), np.linspace(0.2, 0.7, 50)))
     np.testing.assert_array_equal(P[:, [L.P_MASS, L.P_IZZ]], np.array(rows))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client:
-        swept = rl.sweep(sc, grid, client=client, chunk=64)
+                                  dashboard_address=None) as cluster:
+        # by its address, as `rotorlab sweep --scheduler ADDRESS` reaches a cluster
+        swept = rl.sweep(sc, grid, scheduler=cluster.scheduler_address, chunk=64)
+    assert swept.summary["ran_on"] == cluster.scheduler_address
     assert swept.varied == ("mass", "izz")
     np.testing.assert_array_equal(swept.table["mass"], P[:, L.P_MASS])
     for k, v in local.items():
@@ -81,9 +82,12 @@ def test_without_dask_the_sweep_runs_locally_and_says_so(capsys, tmp_path, monke
     (["--grid", "mass=-1:2:3"], ["--grid", "mass", "positive"]),
     (["--grid", "mass=1:2"], ["--grid", "mass", "START:STOP:N"]),
     (["--grid", "mass=1:2:3", "--grid", "mass=1:2:4"], ["--grid", "mass", "twice"]),
+    # below the scenario's initial (hover) rotor speed: refused before any task, as input
+    (["--grid", "rotor_speed_max=200:800:3"], ["--grid", "x0[0, rotor_speed]"]),
     (["--grid", "mass=1.2:1.5:2", "--scheduler", "tcp://127.0.0.1:1",
       "--connect-timeout", "0.5"], ["--scheduler", "tcp://127.0.0.1:1", "cannot reach"]),
-], ids=["n-zero", "unknown-key", "negative-mass", "no-count", "twice", "no-scheduler"])
+], ids=["n-zero", "unknown-key", "negative-mass", "no-count", "twice", "below-hover",
+        "no-scheduler"])
 def test_cli_bad_sweep_is_one_line_and_exit_2(capsys, tmp_path, args, names):
     if "--scheduler" in args:
         pytest.importorskip("distributed")

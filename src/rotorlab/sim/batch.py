@@ -101,6 +101,14 @@ def _check_states(X: np.ndarray, P: np.ndarray) -> None:
                               f"{np.array2string(X[i, sl], precision=6)}")
 
 
+def check_vehicles(X: np.ndarray, P: np.ndarray) -> None:
+    """Each vehicle's packed parameters (row of ``P``) as ``VehicleParams`` requires them,
+    and its initial state (row of ``X``) within its own limits; a ``ConfigError``
+    (``simulate_batch``, ``params[i, key]`` or ``x0[i, key]``) on the first that is not."""
+    _check_params(P)
+    _check_states(X, P)
+
+
 @dataclass
 class PreparedBatch:
     """Every array the batch kernel takes, built once (``prepare_batch``); ``run()``
@@ -212,8 +220,7 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
                      L.PARAM_NAMES).copy())   # never change the caller's
     R = _rows(references, sc.reference_params, n, NRP, "references")
     D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances", allow_inf=True)
-    _check_params(P)
-    _check_states(X, P)
+    check_vehicles(X, P)
     if redesign:
         C = np.stack([sc.controller_vector(p) for p in P])
     else:

@@ -18,8 +18,8 @@ from .. import validation as V
 from ..errors import ConfigError
 from ..scenarios.objects import Scenario
 from ..sim.uncertainty import Distribution, draw, parse
-from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, fitted_chunk,
-                   fly_local, sampled, scenario_of, summarize)
+from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_all, check_chunk,
+                   fitted_chunk, fly_local, sampled, scenario_of, summarize)
 
 
 def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
@@ -65,6 +65,7 @@ def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
                           "mass=normal:rel:0.05")
     dists = {k: parse(source, k, d) for k, d in vary.items()}
     P = draw(source, sc.params, n, np.random.default_rng(seed), dists)
+    check_all(source, sc, P)
     metrics = fly_local(sc, P, bool(redesign), chunk, f"{sc.name} montecarlo", progress)
     varied = tuple(dists)
     table = build_table(P, varied, metrics)

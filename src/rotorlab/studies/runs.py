@@ -30,7 +30,7 @@ from ..frames import euler_to_quat
 from ..progress import progress_bar
 from ..scenarios.objects import Scenario
 from ..scenarios.scenario import load_scenario
-from ..sim.batch import simulate_batch
+from ..sim.batch import check_vehicles, simulate_batch
 from ..sim.results import BatchResult, Status, _STATUS_CODES
 from ..sim.uncertainty import unit
 
@@ -139,6 +139,18 @@ def vehicle_metrics(sc: Scenario, res: BatchResult) -> dict[str, np.ndarray]:
     cols["saturated"] = (sm[:, L.S_FLAGS] != 0.0).astype(np.float64)
     assert tuple(cols) == tuple(METRICS)
     return cols
+
+
+def check_all(source: str, sc: Scenario, P: np.ndarray) -> None:
+    """Every vehicle of ``P`` can fly the scenario (``sim.batch.check_vehicles``: its
+    parameters valid, the scenario's initial state within its own limits), checked here
+    before any chunk flies, so that bad input is one ``ConfigError(source, ...)`` naming
+    the vehicle's row, not an error inside a chunk or on a worker."""
+    try:
+        check_vehicles(np.tile(sc.x0, (len(P), 1)), P)
+    except ConfigError as e:
+        raise ConfigError(source, e.key, f"{e.problem} (row: the vehicle's number in the "
+                          "table; x0: the scenario's initial state)") from None
 
 
 def fly(sc: Scenario, params: np.ndarray, redesign: bool) -> dict[str, np.ndarray]:

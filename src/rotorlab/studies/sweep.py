@@ -16,6 +16,7 @@ which the CLI prints as one line on stderr).
 from __future__ import annotations
 
 import importlib.util
+import logging
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -29,8 +30,8 @@ from ..params import derive
 from ..progress import progress_bar
 from ..scenarios.objects import Scenario
 from ..sim.uncertainty import index, unit, violations
-from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_chunk, chunks, concat,
-                   fitted_chunk, fly, fly_local, sampled, scenario_of, summarize)
+from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_all, check_chunk, chunks,
+                   concat, fitted_chunk, fly, fly_local, sampled, scenario_of, summarize)
 
 CONNECT_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler before giving up."""
@@ -96,8 +97,10 @@ def _client(scheduler: str | None, timeout: float) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
     if scheduler is None:
+        # its workers' logs would print a task's error as a traceback: the error itself
+        # comes back as the task's exception
         cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                               dashboard_address=None)
+                               dashboard_address=None, silence_logs=logging.CRITICAL)
         return Client(cluster), cluster
     try:
         return Client(scheduler, timeout=timeout), None
@@ -156,6 +159,7 @@ def sweep(scenario: Scenario | str, grid: Mapping[str, str | Sequence[float]], *
     sc = sampled(scenario_of(scenario, src), sample_period)
     chunk = fitted_chunk(sc, check_chunk(src, chunk))
     P, values = grid_params(source, sc.params, grid)
+    check_all(source, sc, P)
     desc = f"{sc.name} sweep"
     if client is not None:
         metrics = fly_dask(client, sc, P, bool(redesign), chunk, desc, progress)

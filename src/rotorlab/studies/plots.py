@@ -117,12 +117,14 @@ def write_study_figures(study: Any, folder: str) -> list[str]:
                 continue
             with np.errstate(all="ignore"):
                 worst = np.max(np.column_stack([t[k] for k in ks]), axis=1)
-            maps.append((label if len(ks) == 1 else "worst axis " + label,
+            maps.append((label if len(ks) == 1 else f"worst axis {label} (blank: none)",
                          np.where(ok, worst, np.nan)))
         fig, axs = _grid(plt, len(maps), width=3.4)
         for ax, (label, v) in zip(axs, maps):
+            status = label.startswith("status")
             im = ax.pcolormesh(vy, vx, v.reshape(len(vx), len(vy)), shading="nearest",
-                               cmap="Reds" if label.startswith("status") else "viridis")
+                               cmap="Reds" if status else "viridis",
+                               vmin=0.0 if status else None, vmax=5.0 if status else None)
             fig.colorbar(im, ax=ax).ax.tick_params(labelsize=7)
             ax.set_title(label, fontsize=8)
             _style(ax, _label(ky), _label(kx))

@@ -378,7 +378,8 @@ def _print_study(study: Any, wall: float, out: str) -> None:
     for k, m in s["metrics"].items():
         if m["n"]:
             print(f"  {k:<26}{m['p5']:>12.4g}{m['p50']:>12.4g}{m['p95']:>12.4g}  {m['unit']}")
-    print(f"  flown in {wall:.2f} s; files in {out}/")
+    where = f" on {s['ran_on']}" if "ran_on" in s else ""
+    print(f"  flown{where} in {wall:.2f} s; files in {out}/")
 
 
 def _cmd_study(args: argparse.Namespace, option: str, example: str,

@@ -51,6 +51,7 @@ nav:
   - Wind, drag and disturbances: disturbances.md
   - Trim and linear models: linear.md
   - Extending: extending.md
+  - Monte Carlo and sweeps: montecarlo.md
   - Gymnasium environments: envs.md
   - Results: results.md
   - Performance: performance.md

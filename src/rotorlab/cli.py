@@ -1,5 +1,5 @@
-"""``rotorlab`` command line: list, run, montecarlo, sweep, keys, params, design, trim,
-linearize, bench, animate, report.
+"""``rotorlab`` command line: list, run, montecarlo, sweep, compare, keys, params, design,
+trim, linearize, bench, animate, report.
 
 Exit codes: 0 success; 1 an internal error (a bug: one line, the traceback with
 ``ROTORLAB_DEBUG=1``); 2 bad input (one line on stderr naming the file, the key and what is
@@ -428,6 +428,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         connect_timeout=args.connect_timeout))
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .analysis.output import check_out_dir
+    from .studies.compare import check_controllers, compare
+
+    with _checking_input():
+        sc = _study_scenario(args)
+        names = check_controllers(args.controllers)
+        for option, given in (("--vary", args.vary), ("--seed", args.seed)):
+            if given is not None and not args.montecarlo:
+                raise ConfigError(option, option[2:], "applies to a Monte Carlo only: give "
+                                  "--montecarlo N too")
+        vary = _assignments("--vary", args.vary, "mass=uniform:rel:-0.15:0.15") if (
+            args.vary) else None
+        out = args.out if args.out is not None else default_out(f"{sc.name}-compare")
+        check_out_dir(out)
+    with _held_warnings():
+        c = compare(sc, names, montecarlo=args.montecarlo or 0, seed=args.seed or 0,
+                    vary=vary, source="--vary")
+        c.write(out, plots=not args.no_plots)
+    print(c.to_markdown(), end="")
+    print(f"files in {out}/")
+    return EXIT_OK
+
+
 def _positive_int(text: str) -> int:
     """An argparse type: a whole number of at least 1."""
     try:
@@ -513,6 +537,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--connect-timeout", type=_finite, default=10.0, metavar="S",
                    help="s to wait for --scheduler (default 10)")
     s.set_defaults(func=_cmd_sweep)
+    s = sub.add_parser(
+        "compare", help="several controllers on the same scenario: one metrics table",
+        description="Fly a scenario with each of --controllers (same vehicle, reference, "
+        "disturbances and initial state; with --montecarlo, the same drawn vehicles), "
+        "write comparison.csv, comparison.md and overlay plots of position, attitude and "
+        "actuators. A controller that cannot fly the vehicle is skipped with the reason.")
+    _scenario_options(s, "out/NAME-compare")
+    s.add_argument("--controllers", required=True, metavar="LIST",
+                   help="registered controllers, comma-separated (e.g. lqr,smc)")
+    s.add_argument("--montecarlo", type=_positive_int, metavar="N",
+                   help="also fly N vehicles with --vary drawn (default: mass uniform "
+                        "within +-15 %%), each controller designed for the nominal one")
+    s.add_argument("--seed", type=int, metavar="S",
+                   help="with --montecarlo: random seed (default 0)")
+    s.add_argument("--vary", action="append", metavar="KEY=DIST",
+                   help="with --montecarlo: a parameter and its distribution, repeatable "
+                        "(as rotorlab montecarlo)")
+    s.set_defaults(func=_cmd_compare)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")
     s.set_defaults(func=_cmd_params)

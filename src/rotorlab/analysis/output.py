@@ -46,7 +46,8 @@ TABLE_FILES = tuple(f"trajectory.{fmt}" for fmt in FORMATS)
 """The trajectory in each format ``--formats`` can ask for: a run's own files too, so that a
 later run into the folder, in whatever formats, replaces them with the rest."""
 
-STUDY_FILES = ("summary.json",) + tuple(f"vehicles.{fmt}" for fmt in FORMATS)
+STUDY_FILES = (("summary.json", "comparison.csv", "comparison.md")
+               + tuple(f"vehicles.{fmt}" for fmt in FORMATS))
 """The files of a Monte Carlo or sweep folder (``rotorlab.studies``; figures are ``*.png``
 beside them)."""
 

@@ -170,3 +170,55 @@ def test_without_plotly_the_line_names_the_extra(run_dir, capsys, monkeypatch):
     rc, _, err = call(capsys, "report", str(run_dir))
     line = _one_line(err)
     assert rc == 2 and "plotly" in line and "rotorlab[report]" in line
+
+
+@pytest.fixture(scope="module")
+def study_dirs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    from rotorlab.studies.compare import compare
+
+    base = tmp_path_factory.mktemp("studies")
+    sc = rl.load_scenario("smc-waypoint").with_values(duration=2.0)
+    rl.montecarlo(sc, 16, seed=1, vary={"mass": "uniform:rel:-0.1:0.1"}).write(
+        str(base / "mc"))
+    compare(sc, "smc,open_loop").write(str(base / "cmp"))
+    return {"study": base / "mc", "compare": base / "cmp"}
+
+
+@pytest.mark.parametrize("kind", ["study", "compare"])
+def test_study_and_comparison_folders_have_their_report(study_dirs, kind):
+    from rotorlab.analysis.rundir import output_kind
+
+    d = study_dirs[kind]
+    assert output_kind(d) == kind
+    page = Path(R.report(str(d)))
+    text = page.read_text(encoding="utf-8")
+    p = Tags()
+    p.feed(text)
+    imgs = [a for t, a in p.tags if t == "img"]
+    pngs = sorted(f.name for f in d.iterdir() if f.suffix == ".png")
+    assert [a["alt"] for a in imgs] == pngs and pngs
+    import base64
+
+    for a in imgs:              # each figure is the folder's own PNG, inside the page
+        assert a["src"].startswith("data:image/png;base64,")
+        assert base64.b64decode(a["src"].split(",", 1)[1]) == (d / a["alt"]).read_bytes()
+    for tag, attrs in p.tags:   # nothing else points anywhere
+        assert tag != "link" and not (attrs.get("src") or "data:").split(":")[0] != "data"
+    if kind == "study":
+        summary = json.loads((d / "summary.json").read_text())
+        assert f"{summary['metrics']['final_position_error_m']['p50']:.6g}" in text
+    else:
+        assert "skipped open_loop" in text and "<td>smc</td>" in text
+
+
+@pytest.mark.skipif(find_chromium() is None, reason="Chromium is not installed: `make test` "
+                    "installs Debian's package as root (apt-get install chromium)")
+def test_a_comparison_report_in_headless_chromium(study_dirs):
+    page = Path(R.report(str(study_dirs["compare"])))
+    with Chromium(find_chromium()) as browser:
+        browser.open(page.resolve().as_uri())
+        widths = browser.evaluate(
+            "Array.from(document.images).map(i => i.complete ? i.naturalWidth : 0)")
+        errors = browser.console_errors()
+    assert len(widths) == 3 and all(w > 100 for w in widths), widths
+    assert errors == []

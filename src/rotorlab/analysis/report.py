@@ -11,9 +11,9 @@ the 3D path with altitude ``-z`` up).
 
 Each kind of output folder (``analysis.rundir.output_kind``) has its builder in
 :data:`BUILDERS`, which returns the page's title and sections; the page around them is the
-same for every kind. A Monte Carlo or compare folder gets a report by a builder of its
-own added there (its summary tables and its figures, made from the same ``Figure``
-objects).
+same for every kind. A Monte Carlo or sweep folder's page holds its ``summary.json`` as
+tables and its figures; a comparison's, its table and its overlays; their figures are the
+folder's own PNGs, embedded in the page as data (so it stays one offline file).
 """
 
 from __future__ import annotations
@@ -179,7 +179,65 @@ def _run_page(out_dir: str) -> Page:
                 figures(res, allocation=True))
 
 
-BUILDERS: dict[str, Callable[[str], Page]] = {"run": _run_page}
+def _images(out_dir: str, names: list[str]) -> str:
+    """The folder's PNGs as ``<img>`` elements with their bytes inside (base64)."""
+    import base64
+
+    out = []
+    for name in names:
+        data = base64.b64encode(Path(out_dir, name).read_bytes()).decode("ascii")
+        out.append(f"<figure class='{PLOT_CLASS}' data-figure='{html.escape(name)}'>"
+                   f"<img alt='{html.escape(name)}' src='data:image/png;base64,{data}'>"
+                   f"<figcaption>{html.escape(name)}</figcaption></figure>")
+    return "\n".join(out)
+
+
+def _pngs(out_dir: str) -> list[str]:
+    return sorted(n for n in os.listdir(out_dir) if n.endswith(".png"))
+
+
+def _study_page(out_dir: str) -> Page:
+    summary = json.loads(Path(out_dir, "summary.json").read_text(encoding="utf-8"))
+    rate = summary.get("success_rate")
+    status = (f"{summary.get('study', 'study')} of {summary.get('scenario', '?')}: "
+              f"{summary.get('vehicles', '?')} vehicles, success rate "
+              f"{_fmt(rate)}")
+    units = ("<p>As in <code>summary.json</code>: percentiles over the vehicles whose run "
+             "completed, each metric in its unit (<code>docs/montecarlo.md</code>); every "
+             "vehicle's row is in <code>vehicles.csv</code>.</p>")
+    groups = {k: summary[k] for k in ("metrics", "parameters", "grid") if isinstance(
+        summary.get(k), dict)}
+    top = {k: v for k, v in summary.items() if k not in groups}
+    sections = [("Summary", units + metrics_tables(top))]
+    sections += [(k.capitalize(), metrics_tables(v)) for k, v in groups.items() if v]
+    sections.append(("Figures", _images(out_dir, _pngs(out_dir))))
+    return Page(f"rotorlab report: {summary.get('scenario', '')} "
+                f"{summary.get('study', '')}", status, sections, [])
+
+
+def _compare_page(out_dir: str) -> Page:
+    import csv
+
+    with open(os.path.join(out_dir, "comparison.csv"), encoding="utf-8", newline="") as f:
+        rows = list(csv.reader(f))
+    head, body = (rows[0], rows[1:]) if rows else ([], [])
+    table = ["<table class='metrics'><thead><tr>"
+             + "".join(f"<th>{html.escape(c)}</th>" for c in head) + "</tr></thead><tbody>"]
+    table += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+              for r in body]
+    table.append("</tbody></table>")
+    md = Path(out_dir, "comparison.md").read_text(encoding="utf-8")
+    skipped = [ln for ln in md.splitlines() if ln.startswith("skipped ")]
+    notes = "".join(f"<p>{html.escape(ln)}</p>" for ln in skipped)
+    sections = [("Comparison", "<p>SI units as each column says "
+                 "(<code>comparison.csv</code>).</p>" + "\n".join(table) + notes),
+                ("Figures", _images(out_dir, _pngs(out_dir)))]
+    return Page("rotorlab report: comparison",
+                f"{len(body)} controllers flown, {len(skipped)} skipped", sections, [])
+
+
+BUILDERS: dict[str, Callable[[str], Page]] = {"run": _run_page, "study": _study_page,
+                                              "compare": _compare_page}
 """The page builder of each kind of output folder (``analysis.rundir.output_kind``)."""
 
 
@@ -214,7 +272,8 @@ def render_page(page: Page) -> str:
             f"<script type='text/javascript'>{get_plotlyjs()}</script></head><body>"
             f"<h1>{html.escape(page.title)}</h1>"
             f"<p class='status'>{html.escape(page.status)}</p>\n{body}\n"
-            f"<h2>Plots</h2>\n" + "\n".join(plots) + "\n</body></html>\n")
+            + (f"<h2>Plots</h2>\n" + "\n".join(plots) if plots else "")
+            + "\n</body></html>\n")
 
 
 def report(out_dir: str, *, open_browser: bool = False) -> str:

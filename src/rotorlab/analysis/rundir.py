@@ -4,10 +4,10 @@
 
 A run's folder holds ``metrics.json``, ``scenario.toml`` and the trajectory in at least one
 table format (``trajectory.csv``, ``.npz``, ``.mat`` or ``.parquet``;
-``analysis.formats``). :func:`output_kind` tells what kind of output a folder holds; today
-that is only ``"run"``. A Monte Carlo or compare command that writes a folder of its own
-adds its kind there (a marker its folder holds, say ``metrics.json``'s ``"kind"``), and a
-reader and a report builder for it (``analysis.report.BUILDERS``).
+``analysis.formats``). :func:`output_kind` tells what kind of output a folder holds, by the
+files it holds: ``"run"``, ``"study"`` (``rotorlab montecarlo`` or ``sweep``:
+``summary.json`` and ``vehicles.csv``) or ``"compare"`` (``comparison.csv`` and
+``comparison.md``); each kind has its report builder (``analysis.report.BUILDERS``).
 
 Every problem is a :class:`~rotorlab.errors.ConfigError` naming the folder (or the file),
 the file or column at fault, and what is wrong.
@@ -56,9 +56,19 @@ def check_run_dir(out_dir: str | os.PathLike) -> str:
     return out_dir
 
 
+KIND_FILES = {"study": ("summary.json", "vehicles.csv"),
+              "compare": ("comparison.csv", "comparison.md")}
+"""The files that make a folder a study's or a comparison's output."""
+
+
 def output_kind(out_dir: str | os.PathLike) -> str:
-    """The kind of output ``out_dir`` holds: ``"run"`` (one simulated run). A folder of no
-    known kind raises ``ConfigError``."""
+    """The kind of output ``out_dir`` holds: ``"run"`` (one simulated run), ``"study"`` or
+    ``"compare"`` (:data:`KIND_FILES`). A folder of no known kind raises ``ConfigError``
+    (as :func:`check_run_dir`: the first file a run's folder misses)."""
+    d = os.fspath(out_dir)
+    for kind, names in KIND_FILES.items():
+        if str(d).strip() and all(os.path.isfile(os.path.join(d, n)) for n in names):
+            return kind
     check_run_dir(out_dir)
     return "run"
 

@@ -32,7 +32,7 @@ from .scenarios.scenario import builtin_names, load_scenario
 from .sim.batch import BatchResult, perturbed_params, random_targets, simulate_batch
 from .sim.external import Actuators, Observation, Wrench
 from .sim.results import SimResult, Status
-from .studies import StudyResult, montecarlo, sweep
+from .studies import Comparison, StudyResult, compare, montecarlo, sweep
 from .sim.simulate import simulate
 
 __version__ = "0.1.0"
@@ -44,7 +44,7 @@ __all__ = [
     "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
     "SimResult", "Status", "StudyResult", "VehicleParams", "Wrench", "animate", "builtin_names",
-    "closed_loop_poles", "conventional_mixer", "linearize", "linearize_closed_loop",
+    "closed_loop_poles", "compare", "Comparison", "conventional_mixer", "linearize", "linearize_closed_loop",
     "load_preset", "load_scenario", "lqr_gain", "montecarlo", "pack", "pack_disturbances", "paper1_mixer",
     "perturbed_params", "random_targets", "register_controller", "register_disturbance",
     "register_reference", "report", "simulate", "simulate_batch", "sweep", "tilt_effectiveness",

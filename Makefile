@@ -56,6 +56,7 @@ fuzz: $(VENV)/.installed-test
 
 results: $(VENV)/.installed
 	$(PY) -m rotorlab.analysis.results --markdown
+	$(PY) -m rotorlab.studies.tables
 
 bench: $(VENV)/.installed
 	$(VENV)/bin/rotorlab bench

@@ -13,6 +13,16 @@ def test_readme_results_table_is_produced_by_the_code():
     assert table == results_markdown().strip()
 
 
+def test_readme_comparison_tables_are_produced_by_the_code():
+    from rotorlab.studies.tables import readme_markdown
+
+    text = (Path(__file__).parent.parent / "README.md").read_text()
+    begin, end = "<!-- comparison:begin -->\n", "<!-- comparison:end -->"
+    assert begin in text and end in text
+    table = text.split(begin, 1)[1].split(end, 1)[0].strip()
+    assert table == readme_markdown().strip()
+
+
 def test_readme_python_example_runs_and_does_what_it_says(tmp_path, monkeypatch, capsys):
     import re
 

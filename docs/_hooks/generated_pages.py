@@ -3,9 +3,9 @@ copy.
 
 * ``scenario-keys.md``: ``rotorlab.scenarios.keys.reference_markdown()``, from the
   declarations that loading and validation use;
-* ``quickstart.md`` and ``results.md``: the README's "Quick start" section and its results
-  table (between the ``results:begin``/``results:end`` markers), links into ``docs/``
-  rewritten for the site;
+* ``quickstart.md`` and ``results.md``: the README's "Quick start" section, and its results
+  and comparison tables (between the ``results:``/``comparison:`` begin and end markers),
+  links into ``docs/`` rewritten for the site;
 * ``performance.md``: ``benchmarks/README.md``.
 """
 
@@ -43,6 +43,8 @@ def pages() -> dict[str, str]:
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     results = readme[readme.index("<!-- results:begin -->"):
                      readme.index("<!-- results:end -->")]
+    compared = readme[readme.index("<!-- comparison:begin -->"):
+                      readme.index("<!-- comparison:end -->")]
     bench = (ROOT / "benchmarks" / "README.md").read_text(encoding="utf-8")
     return {
         "scenario-keys.md": reference_markdown(),
@@ -50,7 +52,10 @@ def pages() -> dict[str, str]:
         "results.md": "# Results\n\nEvery number comes from `make results` (`python -m "
                       "rotorlab.analysis.results --markdown`), and the test suite checks "
                       "that the README's table is what the code gives.\n\n"
-                      + results.split("\n", 1)[1],
+                      + results.split("\n", 1)[1]
+                      + "\n## Controllers compared\n\nFrom `python -m rotorlab.studies.tables`"
+                      " (through `rotorlab compare`), checked by the test suite the same "
+                      "way.\n\n" + compared.split("\n", 1)[1],
         "performance.md": re.sub(r"^# Benchmarks", "# Performance", bench, count=1),
     }
 

@@ -301,3 +301,4 @@ def _save(plt: Any, fig: Any, folder: str, name: str) -> str:
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
+

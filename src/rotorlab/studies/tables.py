@@ -1,0 +1,65 @@
+"""The README's comparison tables (``make results``; ``python -m rotorlab.studies.tables``):
+every registered feedback controller on each vehicle's scenario, nominal, under a lateral
+gust and over a +-15 % mass Monte Carlo, through :func:`~rotorlab.studies.compare.compare`.
+``tests/test_readme.py`` checks that the README holds what this prints."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from ..control.base import CONTROLLERS
+from ..scenarios.scenario import load_scenario
+from ..sim.results import SimResult
+from .compare import NOT_FEEDBACK, compare
+README_CASES = {"tilt-rotor": "tilt-stabilize", "conventional quadrotor": "smc-waypoint"}
+"""The scenario each vehicle's README comparison flies."""
+GUST = {"force": (0.0, 2.0, 0.0), "t_start": 3.0, "t_end": 3.5}
+"""The README's lateral gust: 2 N along world y (east) from 3 s to 3.5 s."""
+README_MC = 100
+"""Vehicles of the README's +-15 % mass Monte Carlo (seed 0)."""
+
+
+def _error_after(res: SimResult, t0: float) -> float:
+    sel = res.t >= t0
+    return float(np.linalg.norm(res.position[sel] - res.position_ref[sel], axis=1).max())
+
+
+def readme_markdown() -> str:
+    """The README's comparison tables: for each vehicle (:data:`README_CASES`), every
+    registered feedback controller that flies it, nominal, under the lateral gust
+    :data:`GUST` and over :data:`README_MC` vehicles with mass uniform within +-15 %
+    (``tests/test_readme.py`` checks the README's copy)."""
+    from ..disturbances.wrench import ScheduledWrench
+
+    names = [n for n in CONTROLLERS.names() if n not in NOT_FEEDBACK]
+    out = []
+    for vehicle, scenario in README_CASES.items():
+        sc = load_scenario(scenario)
+        nominal = compare(sc, names, montecarlo=README_MC, seed=0,
+                          vary={"mass": "uniform:rel:-0.15:0.15"})
+        gust = compare(replace(sc, disturbances=sc.disturbances + (ScheduledWrench(**GUST),)),
+                       list(nominal.rows))
+        out += [f"{vehicle.capitalize()}, `{scenario}` ({sc.duration:g} s):", "",
+                "| controller | nominal: status, settling (s), final error (m) | "
+                "2 N gust at 3-3.5 s: largest error after 3 s (m), final error (m) | "
+                f"mass +-15 % ({README_MC} vehicles): completed, final error p50 / p95 (m) |",
+                "| --- | --- | --- | --- |"]
+        for name, r in nominal.rows.items():
+            g = gust.rows[name]
+            settle = "-" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
+            p50, p95 = (r["mc_final_position_error_p50_m"], r["mc_final_position_error_p95_m"])
+            mc = (f"{r['mc_success_rate']:.0%}, " + ("-" if p50 is None else
+                                                      f"{p50:.2g} / {p95:.2g}"))
+            out.append(f"| {name} | {r['status']}, {settle}, {r['final_position_error_m']:.2g}"
+                       f" | {_error_after(gust.runs[name], GUST['t_start']):.3g}, "
+                       f"{g['final_position_error_m']:.2g} | {mc} |")
+        for name, why in nominal.skipped.items():
+            out.append(f"\n{name}: skipped ({why})")
+        out.append("")
+    return "\n".join(out).rstrip() + "\n"
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(readme_markdown(), end="")

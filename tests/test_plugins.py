@@ -61,6 +61,9 @@ INSTANCES: dict[str, dict[str, list[Any]]] = {
         "wrench": [rl.ScheduledWrench(force=(1.5, -1.0, 0.5), torque=(0.02, -0.01, 0.03),
                                       t_start=0.05, t_end=0.2),
                    rl.ScheduledWrench(force=(0.0, 2.0, 0.0), frame="body")],
+        "aero": [rl.Aero(body_linear=(0.3, 0.3, 0.5), body_quadratic=(0.1, 0.1, 0.2),
+                         rotor_drag=2e-4, wind=(2.0, -1.0, 0.0), gust=(0.0, 3.0, 0.5),
+                         gust_start=0.05, gust_duration=0.2)],
     },
 }
 """Small valid configs of each registered member (name -> one or more instances); the

@@ -226,7 +226,7 @@ RP_OWN0 = REF_PARAMS.size
 
 # --- controller vector C (length NC): the controller's model of the vehicle, then the
 # controller's own slots (each controller plug-in declares them from CM_OWN0) -------------
-NC = 96
+NC = 128
 CONTROLLER = Layout("controller_common", capacity=NC)
 CM_MASS = CONTROLLER.add("mass", unit="kg")
 CM_G = CONTROLLER.add("g", unit="m/s^2")
@@ -235,6 +235,8 @@ CM_IYY = CONTROLLER.add("iyy", unit="kg m^2")
 CM_IZZ = CONTROLLER.add("izz", unit="kg m^2")
 CM_NMAX = CONTROLLER.add("rotor_speed_max", unit="rad/s")
 CM_TILT_MAX = CONTROLLER.add("tilt_max", unit="rad")
+CM_PERIOD = CONTROLLER.add("control_period", unit="s",
+                           doc="time between controller updates (0 outside a scenario)")
 CM_OWN0 = CONTROLLER.size
 """First slot of a controller's own parameters."""
 

@@ -335,8 +335,11 @@ class Scenario:
 
     def controller_vector(self, P: np.ndarray | None = None) -> np.ndarray:
         """The controller vector designed for plant parameters ``P`` (default: the
-        scenario's vehicle)."""
-        return self.controller_spec.pack(self.controller, self.params if P is None else P)
+        scenario's vehicle), with the scenario's control period (``layout.CM_PERIOD``, s),
+        which a controller with integrators integrates over."""
+        C = self.controller_spec.pack(self.controller, self.params if P is None else P)
+        C[L.CM_PERIOD] = 1.0 / self.control_rate
+        return C
 
     @property
     def x0(self) -> np.ndarray:

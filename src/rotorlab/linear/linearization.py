@@ -43,12 +43,14 @@ import numpy as np
 
 from .. import layout as L
 from .. import validation as V
+from ..layout import LANES
 from ..control.allocation import (allocate_tilt, allocation_pinv, mix_conventional,
                                   mixer_inverse)
 from ..control.base import one_lane, unload_command
 from ..errors import ConfigError
 from ..frames import euler_to_quat
 from ..geometry import wrench_matrix
+from ..group import G_CS
 from ..models.dynamics import attitude_of, derivative
 from ..params import ModelOptions, VehicleParams, pack
 from ..scenarios.objects import Scenario
@@ -220,6 +222,12 @@ class _Coordinates:
         units += [_slot_unit(s) for s in slots]
         self.names, self.units = tuple(names), tuple(units)
 
+    def add_states(self, state: L.Layout) -> None:
+        """Append a controller's own state slots (``ControllerSpec.state``) to the names."""
+        names = tuple(state.slot_names())
+        units = tuple(reg.unit for reg in state for _ in range(reg.size))
+        self.names, self.units = self.names + names, self.units + units
+
     def minimal(self, x: np.ndarray) -> np.ndarray:
         """The minimal state of plant state ``x``."""
         e = attitude_of(x, self.P)
@@ -234,7 +242,7 @@ class _Coordinates:
         x[L.VX:L.VX + 3] = xi[3:6]
         x[L.QW:L.QZ + 1] = euler_to_quat(xi[6], xi[7], xi[8])
         x[L.WX:L.WX + 3] = xi[9:12]
-        x[self.slots] = xi[12:]
+        x[self.slots] = xi[12:12 + len(self.slots)]    # a controller's states follow
         r = L.NROTORS
         if self.rotor_ideal:
             x[L.ROTOR0:L.ROTOR0 + r] = u[L.CMD_ROTOR0:L.CMD_ROTOR0 + r]
@@ -254,7 +262,8 @@ class _Coordinates:
     def scales(self, P: np.ndarray) -> np.ndarray:
         """Each state's scale for the difference steps."""
         s = np.ones(len(self.names))
-        s[12:][np.isin(self.slots, range(L.ROTOR0, L.ROTOR0 + L.NROTORS))] = P[L.P_NMAX]
+        s[12:12 + len(self.slots)][np.isin(self.slots, range(L.ROTOR0, L.ROTOR0 +
+                                                              L.NROTORS))] = P[L.P_NMAX]
         return s
 
 
@@ -472,15 +481,15 @@ def linearize_closed_loop(scenario: Scenario, x_op: Any = None) -> LinearModel:
     rate's zero-order hold is not modelled) on the plant designed for the scenario's
     vehicle, through the compiled law of its plug-in; ideal actuators follow its command
     at once. Inputs: the reference slots (``layout.REFERENCE_NAMES``, SI); states as in
-    :func:`linearize`. A controller that keeps state between updates, or one outside the
-    kernel (``External``), is refused with ``ConfigError``, as is a point where the law is
-    not differentiable (SMC with ``boundary_layer = 0`` switches on ``sign(S)``).
+    :func:`linearize`, then the controller's own state (``ControllerSpec.state``, e.g.
+    LQI's integrals, zero at the operating point) when it keeps one: a law updates it
+    once per control period ``T``, and its rate here is that update's change over ``T``
+    (an integrator's ``dI/dt = e``). A controller outside the kernel (``External``) is
+    refused with ``ConfigError``, as is a point where the law is not differentiable (SMC
+    with ``boundary_layer = 0`` switches on ``sign(S)``).
     """
     V.instance(_SOURCE, "scenario", scenario, Scenario, "a Scenario")
     spec = scenario.controller_spec
-    if spec.state is not None:
-        raise ConfigError(_SOURCE, "controller", f"the {spec.name} controller keeps state "
-                          "between updates, which the linear model does not include")
     if spec.name == "external":
         raise ConfigError(_SOURCE, "controller", "an external (Python) controller is not "
                           "in the compiled loop: linearise the plant (rotorlab.linearize) "
@@ -499,26 +508,35 @@ def linearize_closed_loop(scenario: Scenario, x_op: Any = None) -> LinearModel:
     P = scenario.params
     Cv = scenario.controller_vector()
     co = _Coordinates(P, vehicle.tilt_max > 0.0)
+    ns = 0 if spec.state is None else spec.state.size
+    if ns:
+        co.add_states(spec.state)
+    period = 1.0 / scenario.control_rate
     law = spec.law
     base = co.plant(co.minimal(x), x, u_given)
+    n_plant = len(co.names) - ns
 
-    def control(xs: np.ndarray, r: np.ndarray) -> np.ndarray:
+    def control(xs: np.ndarray, r: np.ndarray,
+                s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # the command, and the controller state's rate (its update's change / T)
         G = one_lane(xs, r, P, Cv)
+        G[(G_CS + np.arange(ns)) * LANES] = s
         law(G, 1)
         u = np.empty(L.NU)
         unload_command(G, u, np.empty(L.NAUX))
-        return u
+        return u, (G[(G_CS + np.arange(ns)) * LANES] - s) / period
 
     def f(xi: np.ndarray, r: np.ndarray) -> np.ndarray:
-        xs = co.plant(xi, base, u_given)          # what the controller reads
-        u = control(xs, r)
-        return co.rate(co.plant(xi, base, u), u)
+        xp, s = xi[:n_plant], xi[n_plant:]
+        xs = co.plant(xp, base, u_given)          # what the controller reads
+        u, ds = control(xs, r, s)
+        return np.concatenate([co.rate(co.plant(xp, base, u), u), ds])
 
-    xi0 = co.minimal(x)
+    xi0 = np.concatenate([co.minimal(x), np.zeros(ns)])
     A = _jacobian(lambda xi: f(xi, r0), xi0, co.scales(P), co.names, "x_op")
     rscale = np.ones(L.NR)
     B = _jacobian(lambda r: f(xi0, r), r0, rscale, L.REFERENCE_NAMES, "reference")
-    u0 = control(co.plant(xi0, base, u_given), r0)
+    u0 = control(co.plant(xi0[:n_plant], base, u_given), r0, xi0[n_plant:])[0]
     units = tuple(reg.unit for reg in L.REFERENCE for _ in range(reg.size))
     return _model(A, B, co, L.REFERENCE_NAMES, units, xi0, r0, base, u0, "reference",
                   spec.name, f(xi0, r0), vehicle.name)

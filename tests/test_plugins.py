@@ -41,6 +41,9 @@ INSTANCES: dict[str, dict[str, list[Any]]] = {
         "lqr": [rl.LQRConfig(),
                 rl.LQRConfig(q_position=(50.0, 10.0, 50.0, 10.0, 80.0, 12.0),
                              r_attitude=(2.0, 2.0, 0.5), feedforward=True)],
+        "lqi": [rl.LQIConfig(),
+                rl.LQIConfig(q_integral=(50.0, 60.0, 70.0, 5.0), integral_limit=0.5,
+                             r_attitude=(2.0, 2.0, 0.5), feedforward=True)],
         "smc": [rl.SMCConfig(),
                 rl.SMCConfig(mode="position", attitude=rl.SMCGains(6.0, 0.5, 2.5),
                              boundary_layer=0.05, max_tilt=math.radians(25.0))],
@@ -193,8 +196,12 @@ REFUSALS = [(s.name, kind) for s in rl.CONTROLLERS for kind in VEHICLE_KINDS
 ACCEPTS = [(s.name, kind) for s in rl.CONTROLLERS for kind in s.vehicles]
 
 
-def test_lqr_on_the_conventional_quadrotor_is_among_the_refusals():
-    assert ("lqr", "conventional") in REFUSALS
+def test_lqr_and_lqi_fly_both_vehicles():
+    # every built-in controller flies both kinds now, so REFUSALS is empty and the two
+    # refusal tests below collect nothing; tests/test_extending.py checks the same refusal
+    # with a plug-in that flies only the tilt-rotor (pd_hover)
+    for name in ("lqr", "lqi"):
+        assert {(name, k) for k in VEHICLE_KINDS} <= set(ACCEPTS)
     assert rl.load_preset("paper1").tilt_max == 0.0
 
 

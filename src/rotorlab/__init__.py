@@ -15,6 +15,7 @@ from .analysis.animate import animate
 from .analysis.report import report
 from .control import CONTROLLERS, ControllerSpec, register_controller
 from .control.external import External
+from .control.lqi import LQIConfig
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
 from .control.open_loop import OpenLoop
 from .control.smc import SMCConfig, SMCGains
@@ -39,7 +40,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Actuators", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
     "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
-    "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
+    "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
     "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
     "SimResult", "Status", "VehicleParams", "Wrench", "animate", "builtin_names",

@@ -184,8 +184,9 @@ def _fmt_matrix(rows: list[list[float]], fmt: str = "12.4e") -> str:
     return "\n".join("    " + " ".join(format(x, fmt) for x in r) for r in rows)
 
 
-_DESIGN_COMMON = ("scenario", "controller", "allocation_matrix", "lqr_gains",
-                  "closed_loop_poles", "hover", "hover_at_reference_attitude", "params")
+_DESIGN_COMMON = ("scenario", "controller", "allocation_matrix", "lqr_gains", "lqr_states",
+                  "lqr_inputs", "closed_loop_poles", "hover", "hover_at_reference_attitude",
+                  "params")
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -202,9 +203,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
     print("  allocation matrix A (rows Fx Fy Fz Mx My Mz, FRD; columns N_l1 N_v1 ... N_l4 N_v4)")
     print(_fmt_matrix(rep["allocation_matrix"]))
     if rep["lqr_gains"] is not None:
-        for k in ("position", "attitude"):
-            print(f"  LQR gain K_{k} (3x6, per axis [error, error rate])")
-            print(_fmt_matrix(rep["lqr_gains"][k], "10.4f"))
+        for k, K in rep["lqr_gains"].items():
+            print(f"  LQR gain K_{k} ({len(K)}x{len(K[0])}; rows "
+                  f"{' '.join(rep['lqr_inputs'][k])}; columns {' '.join(rep['lqr_states'][k])})")
+            print(_fmt_matrix(K, "10.4f"))
     else:
         own = {k: v for k, v in rep.items() if k not in _DESIGN_COMMON}
         if own:

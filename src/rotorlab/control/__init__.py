@@ -4,7 +4,7 @@ kernel codes follow it)."""
 
 from __future__ import annotations
 
-from . import external, lqr, open_loop, smc  # noqa: F401  (registration)
+from . import external, lqi, lqr, open_loop, smc  # noqa: F401  (registration)
 from .base import CONTROLLERS, ControllerSpec, register_controller, spec_of, vehicle_kind
 
 __all__ = ["CONTROLLERS", "ControllerSpec", "register_controller", "spec_of", "vehicle_kind"]

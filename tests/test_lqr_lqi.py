@@ -301,3 +301,29 @@ def test_bad_conventional_config_exits_2_with_one_line(capsys, tmp_path, name, s
     assert rc == 2
     assert err.count("\n") == 1 and "Traceback" not in err and key in err, err
     assert not (tmp_path / "out").exists()
+
+
+# --------------------------------------------------------------- bench --controller
+
+def test_bench_controller_reports_its_batch_rate_beside_the_baseline(capsys, monkeypatch):
+    from rotorlab import bench
+
+    # a small batch instead of 10,000 vehicles: the figures' bookkeeping, not the speed
+    monkeypatch.setattr(bench, "BATCHES", (64,))
+    monkeypatch.setattr(bench, "STEPS", {True: {64: (20, 3)}, False: {64: (20, 3)}})
+    rc, out, err = call(capsys, "bench", "--controller", "lqi", "--quick", "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["controller"] == "lqi" and res["vehicles"] == 64
+    for kind, baseline in (("tilt", "LQR"), ("conventional", "SMC")):
+        r = res[kind]
+        assert r["ok"] == 64 and baseline in r["numpy_baseline"]
+        assert r["ratio_to_numpy"] == pytest.approx(
+            r["batch_vehicle_steps_per_s"] / r["numpy_batch_vehicle_steps_per_s"])
+        assert r["ratio_to_paper_controller"] == pytest.approx(
+            r["batch_vehicle_steps_per_s"] / r["paper_batch_vehicle_steps_per_s"])
+    assert res["conventional"]["scenario"] == "lqi-waypoint without disturbances"
+    assert res["tilt"]["scenario"] == "tilt-stabilize with lqi defaults"
+    for name in ("nope", "external"):
+        rc, out, err = call(capsys, "bench", "--controller", name)
+        assert rc == 2 and out == "" and err.count("\n") == 1 and "--controller" in err

@@ -54,44 +54,66 @@ def _best(f: Any, repeat: int) -> float:
     return best
 
 
-def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
-    from .control.allocation import allocation_pinv, mixer_inverse
-    from .scenarios.scenario import load_scenario
+BASELINES = {"tilt": "paper 2's LQR with pseudo-inverse allocation on the tilt-rotor",
+             "conventional": "paper 1's SMC through the mixer on the conventional vehicle"}
+"""What the numpy baseline's loop of each vehicle is (it has no other controllers)."""
+
+
+def _rotorlab_rate(sc: Any, rng: np.random.Generator, b: int, n: int) -> tuple[float, int]:
+    """Vehicle-steps/s of ``b`` vehicles of scenario ``sc`` with random targets over ``n``
+    steps (best of 3 after a warm-up run), and how many vehicles ended ``ok``."""
     from .sim.batch import prepare_batch, random_targets
 
-    sc = load_scenario(VEHICLES[kind])
+    s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
+    job = prepare_batch(s, b, references=random_targets(s, b, rng))
+    ok = int(job.run().ok.sum())  # compile / warm
+    return b * n / _best(job.run, 3), ok
+
+
+def _numpy_rate(kind: str, sc: Any, base: ModuleType, rng: np.random.Generator, b: int,
+                n: int) -> float:
+    """Vehicle-steps/s of the numpy baseline's loop of vehicle ``kind`` (``BASELINES``)
+    with the controller settings of scenario ``sc`` (an LQR on the tilt-rotor, an SMC on
+    the conventional vehicle)."""
+    from .control.allocation import allocation_pinv, mixer_inverse
+    from .sim.batch import random_targets
+
     P = sc.params
+    ctrl = sc.controller
+    X0 = np.tile(sc.x0, (b, 1))
+    R = random_targets(sc, b, rng)
+    if kind == "tilt":
+        Kp, Kt = ctrl.gains(sc.vehicle.mass, sc.vehicle.ixx, sc.vehicle.iyy, sc.vehicle.izz)
+        A_pinv = allocation_pinv(P)
+
+        def run() -> None:
+            base.simulate_tilt_lqr(X0, P, Kp, Kt, A_pinv, R[:, 0:3], R[:, 3:6], sc.dt, n)
+    else:
+        M_inv = mixer_inverse(P)
+
+        def run() -> None:
+            base.simulate_conventional_smc(
+                X0, P, M_inv, R[:, 0:3], R[:, 3:6], sc.dt, n, mode=ctrl.mode,
+                att_gains=(ctrl.attitude.k, ctrl.attitude.q, ctrl.attitude.alpha),
+                alt_gains=(ctrl.altitude.k, ctrl.altitude.q, ctrl.altitude.alpha),
+                xy_gains=(ctrl.xy.k, ctrl.xy.q, ctrl.xy.alpha),
+                boundary_layer=ctrl.boundary_layer, max_tilt=ctrl.max_tilt)
+    return b * n / _best(run, 2)
+
+
+def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
+    from .scenarios.scenario import load_scenario
+    from .sim.batch import prepare_batch
+
+    sc = load_scenario(VEHICLES[kind])
     rng = np.random.default_rng(0)
     steps = STEPS[quick]
-    ctrl = sc.controller
 
     def rotorlab_rate(b: int, n: int) -> float:
-        s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
-        job = prepare_batch(s, b, references=random_targets(s, b, rng))
-        job.run()  # compile / warm
-        return b * n / _best(job.run, 3)
+        return _rotorlab_rate(sc, rng, b, n)[0]
 
     def numpy_rate(b: int, n: int) -> float:
-        X0 = np.tile(sc.x0, (b, 1))
-        R = random_targets(sc, b, rng)
-        if kind == "tilt":
-            Kp, Kt = ctrl.gains(sc.vehicle.mass, sc.vehicle.ixx, sc.vehicle.iyy,
-                                sc.vehicle.izz)
-            A_pinv = allocation_pinv(P)
-
-            def run() -> None:
-                base.simulate_tilt_lqr(X0, P, Kp, Kt, A_pinv, R[:, 0:3], R[:, 3:6], sc.dt, n)
-        else:
-            M_inv = mixer_inverse(P)
-
-            def run() -> None:
-                base.simulate_conventional_smc(
-                    X0, P, M_inv, R[:, 0:3], R[:, 3:6], sc.dt, n, mode=ctrl.mode,
-                    att_gains=(ctrl.attitude.k, ctrl.attitude.q, ctrl.attitude.alpha),
-                    alt_gains=(ctrl.altitude.k, ctrl.altitude.q, ctrl.altitude.alpha),
-                    xy_gains=(ctrl.xy.k, ctrl.xy.q, ctrl.xy.alpha),
-                    boundary_layer=ctrl.boundary_layer, max_tilt=ctrl.max_tilt)
-        return b * n / _best(run, 2)
+        return _numpy_rate(kind, sc, base, rng, b, n)
 
     n1, nb1 = steps["single"]
     single = prepare_batch(sc.with_values(duration=n1 * sc.dt), 1)
@@ -196,6 +218,86 @@ def bench(quick: bool = False) -> dict[str, Any]:
     return res
 
 
+def _controller_scenario(name: str, kind: str) -> Any:
+    """A scenario flying controller ``name`` on vehicle ``kind``: the bench's own scenario
+    of that vehicle if it uses the controller, else the first built-in one that does
+    (without its disturbances, which the paper controller's workload does not have), else
+    the bench's scenario with the controller's default config."""
+    import dataclasses
+
+    from .control.base import CONTROLLERS, vehicle_kind
+    from .scenarios.scenario import builtin_names, load_scenario
+
+    sc = load_scenario(VEHICLES[kind])
+    kind_name = "tilt_rotor" if kind == "tilt" else kind
+    for n in [VEHICLES[kind]] + builtin_names():
+        s = load_scenario(n)
+        if s.controller_kind == name and vehicle_kind(s.vehicle) == kind_name:
+            return s if not s.disturbances else dataclasses.replace(
+                s, name=f"{s.name} without disturbances", disturbances=())
+    return dataclasses.replace(sc, name=f"{sc.name} with {name} defaults",
+                               controller=CONTROLLERS.get(name).config())
+
+
+def benched_controller(name: str) -> Any:
+    """The spec of the compiled controller ``name``, else a ``ConfigError`` (key
+    ``--controller``)."""
+    from .control.base import CONTROLLERS
+
+    spec = CONTROLLERS.get(name, "rotorlab bench", "--controller")
+    if name == "external":
+        raise ConfigError("rotorlab bench", "--controller", "a Python controller runs "
+                          "outside the compiled loop: time simulate_batch with your callable")
+    return spec
+
+
+def controller_bench(name: str, quick: bool = False) -> dict[str, Any]:
+    """The 10,000-vehicle batch rate (vehicle-steps/s, random targets, all cores) of
+    controller ``name`` on each vehicle it flies, beside the numpy baseline's loop of that
+    vehicle (``BASELINES``: paper 2's LQR or paper 1's SMC, not this controller unless it
+    is that one) and the compiled paper controller of the bench's own scenario, measured
+    in the same run. ``ConfigError`` for an unknown controller or one outside the kernel."""
+    from .scenarios.scenario import load_scenario
+
+    spec = benched_controller(name)
+    base = load_baseline()
+    b = BATCHES[-1]
+    n, nn = STEPS[quick][b]
+    out: dict[str, Any] = {"controller": name, "vehicles": b, "steps": n,
+                           "cpu_count": os.cpu_count(), "quick": quick}
+    for kind in ("tilt", "conventional"):
+        if ("tilt_rotor" if kind == "tilt" else kind) not in spec.vehicles:
+            continue
+        rng = np.random.default_rng(0)
+        sc = _controller_scenario(name, kind)
+        paper = load_scenario(VEHICLES[kind])
+        rate, ok = _rotorlab_rate(sc, rng, b, n)
+        paper_rate, _ = _rotorlab_rate(paper, rng, b, n)
+        numpy = _numpy_rate(kind, paper, base, rng, b, nn)
+        out[kind] = {"scenario": sc.name, "batch_vehicle_steps_per_s": rate, "ok": ok,
+                     "numpy_baseline": BASELINES[kind],
+                     "numpy_batch_vehicle_steps_per_s": numpy, "ratio_to_numpy": rate / numpy,
+                     "paper_controller": f"{paper.controller_kind} ({paper.name})",
+                     "paper_batch_vehicle_steps_per_s": paper_rate,
+                     "ratio_to_paper_controller": rate / paper_rate}
+    return out
+
+
+def _print_controller(res: dict[str, Any]) -> None:
+    print(f"controller {res['controller']}: batch of {res['vehicles']:,} vehicles, "
+          f"{res['steps']} steps, RK4 dt 1 ms, {res['cpu_count']} CPUs (vehicle-steps/s)")
+    for kind in ("tilt", "conventional"):
+        if kind in res:
+            r = res[kind]
+            print(f"  {kind} ({r['scenario']}): {r['batch_vehicle_steps_per_s']:.4g} "
+                  f"({r['ok']} of {res['vehicles']} ok)")
+            print(f"    numpy baseline, {r['numpy_baseline']}: "
+                  f"{r['numpy_batch_vehicle_steps_per_s']:.4g}, ratio {r['ratio_to_numpy']:.1f}")
+            print(f"    compiled {r['paper_controller']}: "
+                  f"{r['paper_batch_vehicle_steps_per_s']:.4g}, ratio "
+                  f"{r['ratio_to_paper_controller']:.2f}")
+
+
 def _print(res: dict[str, Any]) -> None:
     for label, r in (("tilt-rotor + LQR + allocation", res),
                      ("conventional + SMC", res["conventional"])):
@@ -220,11 +322,15 @@ def _print(res: dict[str, Any]) -> None:
           f"{o['ratio_own_to_compiled']:.2f})")
 
 
-def run_bench(quick: bool = False, as_json: bool = False) -> int:
-    """CLI entry: print the figures (or one JSON object); returns the exit code."""
-    res = bench(quick)
+def run_bench(quick: bool = False, as_json: bool = False, controller: str | None = None) -> int:
+    """CLI entry: print the figures (or one JSON object) of every workload, or with
+    ``controller`` of that controller's batch (``controller_bench``); returns the exit
+    code."""
+    res = bench(quick) if controller is None else controller_bench(controller, quick)
     if as_json:
         print(json.dumps(res))
-    else:
+    elif controller is None:
         _print(res)
+    else:
+        _print_controller(res)
     return 0

@@ -326,9 +326,13 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run_bench
+    from .bench import benched_controller, run_bench
 
-    return run_bench(quick=args.quick, as_json=args.json)
+    if args.controller is None:
+        return run_bench(quick=args.quick, as_json=args.json)
+    with _checking_input():
+        benched_controller(args.controller)
+    return run_bench(quick=args.quick, as_json=args.json, controller=args.controller)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -402,6 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="measure simulation speed against a numpy baseline")
     s.add_argument("--json", action="store_true", help="one JSON object")
     s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")
+    s.add_argument("--controller", metavar="NAME",
+                   help="only the 10,000-vehicle batch of this registered controller, beside "
+                        "the numpy baseline of each vehicle's paper controller")
     s.set_defaults(func=_cmd_bench)
     s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
     s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "

@@ -203,8 +203,13 @@ def _near_hover(rng, B, P, scale):
 @pytest.mark.parametrize("preset", ["paper2", "paper1"])
 def test_lqr_control_matches_rotorlab(opt, feedforward, preset):
     """The controller reads mass, g, inertia and limits from its design model, not from the
-    plant: the plant here is perturbed."""
+    plant: the plant here is perturbed. Paper 1's frame flies with a tilt limit of 0.3 rad:
+    the baseline's LQR is paper 2's, through ``A^+``; on a vehicle whose rotors cannot tilt
+    rotorlab's ``lqr`` is the hover LQR through the mixer, which the baseline does not
+    have (``tests/test_lqr_lqi.py`` checks that one)."""
     design = _P(preset, opt)
+    if design[L.P_TILT_MAX] == 0.0:
+        design[L.P_TILT_MAX] = 0.3
     P = _perturbed(design)
     cfg = LQRConfig(feedforward=feedforward)
     C = cfg.pack(design)

@@ -327,3 +327,29 @@ def test_bench_controller_reports_its_batch_rate_beside_the_baseline(capsys, mon
     for name in ("nope", "external"):
         rc, out, err = call(capsys, "bench", "--controller", name)
         assert rc == 2 and out == "" and err.count("\n") == 1 and "--controller" in err
+
+
+def test_conventional_feedforward_tilts_for_the_reference_acceleration():
+    """On the reference, tilted as the hover model says a horizontal acceleration needs
+    (``ddx = -g theta``, ``ddy = g phi`` in the heading frame), the LQR with feedforward
+    asks for no moment and the weight's thrust; without it, it pulls back to level."""
+    from rotorlab.frames import euler_to_quat
+
+    a_world, yaw = np.array([0.8, -0.5]), math.radians(30.0)
+    c, s = math.cos(yaw), math.sin(yaw)
+    a_h = np.array([c * a_world[0] + s * a_world[1], -s * a_world[0] + c * a_world[1]])
+    phi, theta = a_h[1] / P1.g, -a_h[0] / P1.g
+    aux = {}
+    for ff in (True, False):
+        sc = rl.Scenario(vehicle=P1, reference=rl.Setpoint(),
+                         controller=rl.LQRConfig(feedforward=ff, **CONV_WEIGHTS))
+        x = sc.x0
+        x[L.QW:L.QZ + 1] = euler_to_quat(phi, theta, yaw)
+        r = np.zeros(L.NR)
+        r[L.R_ACC0:L.R_ACC0 + 2] = a_world
+        r[L.R_ATT0 + 2] = yaw
+        u, aux[ff] = np.empty(L.NU), np.empty(L.NAUX)
+        lqr.lqr_control(x, r, sc.params, sc.controller_vector(), u, aux[ff])
+    np.testing.assert_allclose(aux[True][3:6], 0.0, atol=1e-12)
+    assert aux[True][2] == pytest.approx(-P1.mass * P1.g, rel=1e-12)
+    assert np.abs(aux[False][3:5]).max() > 1e-3

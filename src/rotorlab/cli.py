@@ -192,8 +192,9 @@ def _fmt_matrix(rows: list[list[float]], fmt: str = "12.4e") -> str:
     return "\n".join("    " + " ".join(format(x, fmt) for x in r) for r in rows)
 
 
-_DESIGN_COMMON = ("scenario", "controller", "allocation_matrix", "lqr_gains",
-                  "closed_loop_poles", "hover", "hover_at_reference_attitude", "params")
+_DESIGN_COMMON = ("scenario", "controller", "allocation_matrix", "lqr_gains", "lqr_states",
+                  "lqr_inputs", "closed_loop_poles", "hover", "hover_at_reference_attitude",
+                  "params")
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -210,9 +211,10 @@ def _cmd_design(args: argparse.Namespace) -> int:
     print("  allocation matrix A (rows Fx Fy Fz Mx My Mz, FRD; columns N_l1 N_v1 ... N_l4 N_v4)")
     print(_fmt_matrix(rep["allocation_matrix"]))
     if rep["lqr_gains"] is not None:
-        for k in ("position", "attitude"):
-            print(f"  LQR gain K_{k} (3x6, per axis [error, error rate])")
-            print(_fmt_matrix(rep["lqr_gains"][k], "10.4f"))
+        for k, K in rep["lqr_gains"].items():
+            print(f"  LQR gain K_{k} ({len(K)}x{len(K[0])}; rows "
+                  f"{' '.join(rep['lqr_inputs'][k])}; columns {' '.join(rep['lqr_states'][k])})")
+            print(_fmt_matrix(K, "10.4f"))
     else:
         own = {k: v for k, v in rep.items() if k not in _DESIGN_COMMON}
         if own:
@@ -332,9 +334,16 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run_bench
+    from .bench import benched_controller, run_bench
 
-    return run_bench(quick=args.quick, as_json=args.json, env=args.env)
+    if args.controller is not None and args.env:
+        with _checking_input():
+            raise ConfigError("rotorlab bench", "--env", "give --env or --controller, not both")
+    if args.controller is not None:
+        with _checking_input():
+            benched_controller(args.controller)
+    return run_bench(quick=args.quick, as_json=args.json, env=args.env,
+                     controller=args.controller)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -589,6 +598,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="a few seconds, smaller workloads")
     s.add_argument("--env", action="store_true",
                    help="the Gymnasium environments' env-steps/s (needs rotorlab[gym])")
+    s.add_argument("--controller", metavar="NAME",
+                   help="only the 10,000-vehicle batch of this registered controller, beside "
+                        "the numpy baseline of each vehicle's paper controller")
     s.set_defaults(func=_cmd_bench)
     s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
     s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "

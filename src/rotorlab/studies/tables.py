@@ -21,9 +21,13 @@ README_MC = 100
 """Vehicles of the README's +-15 % mass Monte Carlo (seed 0)."""
 
 
-def _error_after(res: SimResult, t0: float) -> float:
+def _error_after(res: SimResult, t0: float) -> str:
+    """The largest position error at ``t >= t0`` (m), or ``-`` for a run that ended
+    before."""
     sel = res.t >= t0
-    return float(np.linalg.norm(res.position[sel] - res.position_ref[sel], axis=1).max())
+    if not sel.any():
+        return "-"
+    return f"{np.linalg.norm(res.position[sel] - res.position_ref[sel], axis=1).max():.3g}"
 
 
 def readme_markdown() -> str:
@@ -53,7 +57,7 @@ def readme_markdown() -> str:
             mc = (f"{r['mc_success_rate']:.0%}, " + ("-" if p50 is None else
                                                       f"{p50:.2g} / {p95:.2g}"))
             out.append(f"| {name} | {r['status']}, {settle}, {r['final_position_error_m']:.2g}"
-                       f" | {_error_after(gust.runs[name], GUST['t_start']):.3g}, "
+                       f" | {_error_after(gust.runs[name], GUST['t_start'])}, "
                        f"{g['final_position_error_m']:.2g} | {mc} |")
         for name, why in nominal.skipped.items():
             out.append(f"\n{name}: skipped ({why})")

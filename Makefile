@@ -22,8 +22,12 @@ demo: $(VENV)/.installed
 	$(VENV)/bin/rotorlab run tilt-stabilize --out out/tilt-stabilize
 	$(VENV)/bin/rotorlab run smc-attitude --out out/smc-attitude
 
+# two processes, each test file in one of them: with an empty compile cache most of the
+# suite's time is numba compiling kernels, one core each, and two files compile different
+# kernels side by side (measured on the project's 2-core machine: 12 min 17 s in one
+# process, see the closing notes; warm, 5 min 10 s against 4 min 5 s)
 test: $(VENV)/.installed-test chromium
-	$(PY) -m pytest
+	$(PY) -m pytest -n 2 --dist loadfile
 
 # the documentation site into site/ (mkdocs.yml; the suite builds it too, in strict mode)
 $(VENV)/.installed-docs: $(VENV)/.installed

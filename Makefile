@@ -24,8 +24,8 @@ demo: $(VENV)/.installed
 
 # two processes, each test file in one of them: with an empty compile cache most of the
 # suite's time is numba compiling kernels, one core each, and two files compile different
-# kernels side by side (measured on the project's 2-core machine: 12 min 17 s in one
-# process, see the closing notes; warm, 5 min 10 s against 4 min 5 s)
+# kernels side by side (measured on the project's 2-core machine with an empty cache:
+# 12 min 17 s in one process, 6 min 9 s in two; warm, 5 min 10 s against 4 min 5 s)
 test: $(VENV)/.installed-test chromium
 	$(PY) -m pytest -n 2 --dist loadfile
 

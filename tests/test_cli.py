@@ -549,8 +549,13 @@ def test_set_base_is_applied_or_rejected(capsys, tmp_path):
 def test_bench_memory_is_the_child_process_own_peak():
     """The 10,000-vehicle memory figure is measured in a fresh child; a parent holding 600 MB
     must not leak into it (Linux carries ``ru_maxrss`` over fork and exec)."""
+    import rotorlab as rl
     from rotorlab import bench
+    from rotorlab.layout import LANES
 
+    # the child's batch kernel compiled into the disk cache first, as `rotorlab bench` has
+    # it before it measures (a child that compiles peaks at the compiler's memory)
+    rl.simulate_batch(rl.load_scenario("tilt-stabilize").with_values(duration=0.01), 2 * LANES)
     ballast = np.ones(600 * 2**20 // 8)   # 600 MB, touched
     mem = bench._peak_memory("tilt-stabilize", 0.01)
     assert ballast[-1] == 1.0

@@ -160,7 +160,9 @@ def _peak_memory(name: str, duration: float) -> dict[str, Any]:
     and after the batch its private (anonymous) memory and its resident pages of mapped
     files. The peak counts those file pages too, mostly of the LLVM library (179 MB), and how
     many of them are resident depends on the page cache: the same code read 52 MB more in a
-    venv installed minutes before than in an older one."""
+    venv installed minutes before than in an older one. The batch kernel must be in the disk
+    cache already (``bench`` has run it by then): a child that compiles it peaks at the
+    compiler's memory (about 600 MB)."""
     r = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, name, str(duration)],
                        capture_output=True, text=True, check=True)
     before, after, ok, anon, files = r.stdout.split()

@@ -48,6 +48,7 @@ nav:
   - Equations: equations.md
   - Errata: errata.md
   - Controllers and allocation: controllers.md
+  - Constrained allocation: allocation.md
   - Wind, drag and disturbances: disturbances.md
   - Trim and linear models: linear.md
   - Extending: extending.md

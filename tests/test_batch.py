@@ -129,7 +129,7 @@ def test_closed_loop_kernel_rejects_arrays_of_the_wrong_shape():
     def run(limits, rec_width=L.NX):
         return CL.run_closed_loop(x, P, job.ctrl_kind, C, job.ref_kind, R, sc.dt, 5, 1, 1,
                                   limits, np.zeros((8, rec_width)), np.zeros((8, L.NU)),
-                                  np.zeros((8, L.NR)), np.zeros((8, L.NAUX)),
+                                  np.zeros((8, L.NR)), np.zeros((8, L.NREC_AUX)),
                                   np.zeros(CL.NSUM))
 
     assert run(job.limits)[0] == CL.STATUS_OK

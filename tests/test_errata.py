@@ -804,7 +804,7 @@ def _lqr_stabilize(att):
     dt, n, rec = 1e-3, 4000, 100
     cap = n // rec + 2
     rx, ru = np.zeros((cap, L.NX)), np.zeros((cap, L.NU))
-    rr, ra = np.zeros((cap, L.NR)), np.zeros((cap, L.NAUX))
+    rr, ra = np.zeros((cap, L.NR)), np.zeros((cap, L.NREC_AUX))
     summary = np.zeros(CL.NSUM)
     limits = make_limits(math.cos(math.radians(80.0)), False, 1)   # summary every step
     status, _, _ = CL.run_closed_loop(x, P, CL.CTRL_LQR, C, REF_SETPOINT, Rp, dt, n, 1, rec,

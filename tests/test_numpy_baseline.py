@@ -92,7 +92,8 @@ def test_layout_agrees_with_rotorlab():
                                      alloc.FLAG_TILT_LIMIT, alloc.FLAG_ROTOR_FLOOR)
     assert (nb.STATUS_NONFINITE, nb.STATUS_OVERSPEED, nb.STATUS_FLIP) == (
         CL.STATUS_NONFINITE, CL.STATUS_OVERSPEED, CL.STATUS_FLIP)
-    assert (nb.NSUM, nb.S_FLAGS, nb.S_SAMPLES) == (CL.NSUM, CL.S_FLAGS, CL.S_SAMPLES)
+    assert (nb.NSUM, nb.S_FLAGS, nb.S_SAMPLES, nb.S_SATURATED) == (
+        CL.NSUM, CL.S_FLAGS, CL.S_SAMPLES, L.S_SATURATED)
 
 
 def _gimbal_lock_quats(rng, n):
@@ -262,7 +263,7 @@ def _rl_closed_loop(X0, P, kind, C, pos_ref, att_ref, dt, n_steps, flip_cos, ove
         st, k, _ = CL.run_closed_loop(
             X[b], Pb, kind, Cb, REF_SETPOINT, Rp, dt, n_steps, 1, 0, limits,
             np.zeros((0, L.NX)), np.zeros((0, L.NU)), np.zeros((0, L.NR)),
-            np.zeros((0, L.NAUX)), summ[b])
+            np.zeros((0, L.NREC_AUX)), summ[b])
         status[b], steps[b] = st, k
     return X, summ, status, steps
 

@@ -5,22 +5,28 @@ from pathlib import Path
 from rotorlab.analysis.results import results_markdown
 
 
-def test_readme_results_table_is_produced_by_the_code():
+def _section(marker: str) -> str:
+    # the README's text between <!-- marker:begin --> and <!-- marker:end -->
     text = (Path(__file__).parent.parent / "README.md").read_text()
-    begin, end = "<!-- results:begin -->\n", "<!-- results:end -->"
+    begin, end = f"<!-- {marker}:begin -->\n", f"<!-- {marker}:end -->"
     assert begin in text and end in text
-    table = text.split(begin, 1)[1].split(end, 1)[0].strip()
-    assert table == results_markdown().strip()
+    return text.split(begin, 1)[1].split(end, 1)[0].strip()
+
+
+def test_readme_results_table_is_produced_by_the_code():
+    assert _section("results") == results_markdown().strip()
 
 
 def test_readme_comparison_tables_are_produced_by_the_code():
     from rotorlab.studies.tables import readme_markdown
 
-    text = (Path(__file__).parent.parent / "README.md").read_text()
-    begin, end = "<!-- comparison:begin -->\n", "<!-- comparison:end -->"
-    assert begin in text and end in text
-    table = text.split(begin, 1)[1].split(end, 1)[0].strip()
-    assert table == readme_markdown().strip()
+    assert _section("comparison") == readme_markdown().strip()
+
+
+def test_readme_allocation_table_is_produced_by_the_code():
+    from rotorlab.studies.tables import allocation_markdown
+
+    assert _section("allocation") == allocation_markdown().strip()
 
 
 def test_readme_python_example_runs_and_does_what_it_says(tmp_path, monkeypatch, capsys):

@@ -19,10 +19,10 @@ from rotorlab.sim.resources import (DEFAULT_MAX_MEMORY_GB, MAX_STEPS, RECORD_COL
 def test_estimate_counts_steps_samples_and_bytes_of_the_recording():
     sc = load_scenario("tilt-stabilize")  # 10 s at 1 ms, a sample every 5 ms
     est = estimate(sc)
-    assert RECORD_COLUMNS == L.NX + L.NU + L.NR + L.NAUX == 59
+    assert RECORD_COLUMNS == L.NX + L.NU + L.NR + L.NREC_AUX == 63
     assert est.steps == sc.n_steps == 10_000
     assert est.samples == 10_000 // 5 + 2
-    assert est.bytes == est.samples * 59 * 8
+    assert est.bytes == est.samples * 63 * 8
     assert check_resources(sc) == est
 
 
@@ -48,14 +48,14 @@ def test_the_estimate_is_the_recording_simulate_allocates(monkeypatch):
 
 
 def test_a_recording_above_the_memory_limit_is_refused_unless_forced(monkeypatch):
-    # 5e6 samples (sampled every step) x 472 bytes = 2.36 GB, and only 5e6 steps
+    # 5e6 samples (sampled every step) x 504 bytes = 2.52 GB, and only 5e6 steps
     sc = load_scenario("tilt-stabilize", ["output.sample_period=0.001"], duration=5000.0)
     monkeypatch.delenv("ROTORLAB_MAX_MEMORY_GB", raising=False)
     with pytest.raises(ConfigError) as e:
         check_resources(sc)
-    assert "2.36 GB" in str(e.value) and "limit of 2 GB" in str(e.value)
+    assert "2.52 GB" in str(e.value) and "limit of 2 GB" in str(e.value)
     assert e.value.key == "output.sample_period"
-    assert check_resources(sc, force=True).bytes == (5_000_000 + 2) * 472
+    assert check_resources(sc, force=True).bytes == (5_000_000 + 2) * 504
     monkeypatch.setenv("ROTORLAB_MAX_MEMORY_GB", "3")
     assert check_resources(sc).steps == 5_000_000
 

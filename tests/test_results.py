@@ -113,8 +113,8 @@ def test_euler_is_quat_to_euler_of_each_sample_and_scipys_zyx_angles(lqr_run):
 
 def test_diagnostics_by_name_follow_the_controllers_names(lqr_run, smc_run):
     for res, kind in ((lqr_run, "lqr"), (smc_run, "smc")):
-        assert res.aux_names == AUX_NAMES[kind]
-        for i, name in enumerate(AUX_NAMES[kind]):
+        assert res.aux_names == AUX_NAMES[kind] + L.ALLOC_NAMES
+        for i, name in enumerate(AUX_NAMES[kind] + L.ALLOC_NAMES):
             np.testing.assert_array_equal(res.diagnostic(name), res.aux[:, i])
     assert smc_run.diagnostic("lyapunov_V").shape == (len(smc_run.t),)
     assert np.all(smc_run.diagnostic("lyapunov_V") >= 0.0)
@@ -130,7 +130,8 @@ def test_names_supplied_for_the_diagnostics_name_their_columns_everywhere(lqr_ru
     res = dataclasses.replace(lqr_run, aux_names=mine)
     np.testing.assert_array_equal(res.diagnostic("d2"), lqr_run.aux[:, 2])
     names, _ = res.columns()
-    assert names[-L.NAUX:] == list(mine)
+    assert names[-L.NREC_AUX:-L.NALLOC] == list(mine)
+    assert names[-L.NALLOC:] == list(L.ALLOC_NAMES)   # the allocation's follow
     with pytest.raises(ValueError, match="aux_names"):
         dataclasses.replace(lqr_run, aux_names=("too", "few"))
 
@@ -337,7 +338,7 @@ def test_batch_accessors_are_the_named_columns_with_a_vehicle_axis(failing_batch
                                           _by_name(getattr(b, array), layout_names, names))
     q = _by_name(b.x[0], L.STATE_NAMES, STATE_GROUPS["quaternion"])
     np.testing.assert_array_equal(b.euler[0], np.array([quat_to_euler(*row) for row in q]))
-    assert b.aux_names == AUX_NAMES["lqr"]
+    assert b.aux_names == AUX_NAMES["lqr"] + L.ALLOC_NAMES
     np.testing.assert_array_equal(b.diagnostic("Fz_cmd"), b.aux[:, :, 2])
     # vehicle 0 is the scenario's own: every accessor equals its single run
     alone = simulate(sc, progress=False)

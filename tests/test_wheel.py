@@ -114,3 +114,7 @@ def test_installed_wheel_lists_runs_and_benches(installed: dict[str, Path]) -> N
     a = res["aero"]
     assert a["vehicles"] == 10000 and a["ratio_aero_to_plain"] == pytest.approx(
         a["aero_vehicle_steps_per_s"] / a["plain_vehicle_steps_per_s"])
+    c = res["allocation"]
+    assert c["vehicles"] == 10000 and c["ratio_constrained_to_pinv_clip"] == pytest.approx(
+        c["constrained_vehicle_steps_per_s"] / c["pinv_clip_vehicle_steps_per_s"])
+    assert 0.0 <= c["saturated_update_share"] <= 1.0

@@ -126,6 +126,9 @@ def print_summary(metrics: dict[str, Any]) -> None:
         extra.append(f"tracking RMSE {metrics['tracking']['position_rmse_m']:.4f} m")
     if metrics["allocation_flags"]:
         extra.append("limits hit: " + ", ".join(metrics["allocation_flags"]))
+    if metrics.get("time_saturated_s"):
+        extra.append(f"allocation ({metrics['allocation']['method']}) saturated for "
+                     f"{metrics['time_saturated_s']:.3f} s")
     print("  " + "; ".join(extra))
 
 

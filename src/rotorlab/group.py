@@ -34,6 +34,10 @@ G_CIN = GROUP.add("controller_input", L.NCIN,
 G_RP = GROUP.add("reference_params", L.NRP)
 G_R = GROUP.add("reference", L.NR, doc="reference at the last evaluation")
 G_AUX = GROUP.add("aux", L.NAUX, doc="controller diagnostics")
+G_ALLOC = GROUP.add("allocation", L.NALLOC, doc="layout.ALLOC_NAMES of the last update "
+                    "(right after G_AUX: the two are recorded as one)")
+G_WREQ = GROUP.add("wrench_request", 6, doc="the body wrench the last update asked the "
+                   "allocation for (FRD, N and N m)")
 G_CFLAGS = GROUP.add("control_flags", doc="allocation flags of the last update")
 G_DP = GROUP.add("disturbance_params", L.NDP)
 G_DS = GROUP.add("disturbance_state", L.NDS)
@@ -49,6 +53,8 @@ G_SUM = GROUP.add("summary", L.NSUM)
 G_CACHE = GROUP.add("summary_cache", 7,
                     doc="last reference attitude and its quaternion (qw = 0: none)")
 G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
+G_ASCR = GROUP.add("allocation_scratch", 8,
+                   doc="the constrained allocation's scratch, flat over the lanes")
 G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
 G_CHK = GROUP.add("check", doc="status code of the last check")
 G_LIVE = GROUP.add("live", doc="1 while the lane's vehicle flies, 0 once retired")

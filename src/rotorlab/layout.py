@@ -226,7 +226,7 @@ RP_OWN0 = REF_PARAMS.size
 
 # --- controller vector C (length NC): the controller's model of the vehicle, then the
 # controller's own slots (each controller plug-in declares them from CM_OWN0) -------------
-NC = 128
+NC = 360
 CONTROLLER = Layout("controller_common", capacity=NC)
 CM_MASS = CONTROLLER.add("mass", unit="kg")
 CM_G = CONTROLLER.add("g", unit="m/s^2")
@@ -237,6 +237,16 @@ CM_NMAX = CONTROLLER.add("rotor_speed_max", unit="rad/s")
 CM_TILT_MAX = CONTROLLER.add("tilt_max", unit="rad")
 CM_PERIOD = CONTROLLER.add("control_period", unit="s",
                            doc="time between controller updates (0 outside a scenario)")
+NALLOC_HEAD = 12
+CM_ALLOC = CONTROLLER.add("allocation", NALLOC_HEAD + 208,
+                          doc="the allocation's method, limits and matrices "
+                          "(control.constrained.allocation_block): CA_* from here")
+CA_METHOD, CA_NV, CA_RMIN, CA_SIDES, CA_MAXIT, CA_RATE = range(6)
+"""Offsets in the allocation slots: method code (0 pinv_clip, 1 constrained), number of
+variables (8 tilt-rotor, 4 conventional), ``n_min^2`` (rad^2/s^2), polygon sides, iteration
+cap, tilt rate limit (rad/s, 0: none); then the six weights (``CA_WEIGHTS``) and, from
+``NALLOC_HEAD``, ``A`` (6x8), ``A^+`` (8x6), ``A^T W`` (8x6) and ``H`` (8x8), row-major."""
+CA_WEIGHTS = 6
 CM_OWN0 = CONTROLLER.size
 """First slot of a controller's own parameters."""
 
@@ -248,6 +258,13 @@ body wrench in the first six), then what they are (``control.external.IN_MODE``)
 
 # --- controller diagnostics written beside each command ---------------------------------
 NAUX = 8
+ALLOC_NAMES = ("alloc_status", "alloc_iterations", "alloc_force_error", "alloc_moment_error")
+"""The allocation's diagnostics of each update, recorded after the controller's ``NAUX``:
+status code (``control.constrained.STATUS_NAMES``), active-set iterations, and the force
+and moment errors of the command against the wrench asked for (N, N m)."""
+NALLOC = len(ALLOC_NAMES)
+NREC_AUX = NAUX + NALLOC
+"""Diagnostics recorded per sample: the controller's, then the allocation's."""
 
 # --- disturbances: parameters (NDP) and state (NDS) per vehicle; each disturbance
 # kind owns a run of slots in both, assigned in registration order ------------------------
@@ -282,6 +299,9 @@ S_ROTOR_MAX = SUMMARY.add("rotor_speed_max", unit="rad/s")
 S_TILT_MAX = SUMMARY.add("tilt_max", unit="rad")
 S_SAMPLES = SUMMARY.add("samples")
 S_FLAGS = SUMMARY.add("allocation_flags", doc="bitwise OR of every update's flags")
+S_SATURATED = SUMMARY.add("saturated_updates",
+                          doc="controller updates whose allocation status was not "
+                          "unconstrained")
 NSUM = SUMMARY.size
 
 LIMITS = Layout("limits")

@@ -145,4 +145,27 @@ def compute_metrics(result: Any) -> dict[str, Any]:
                           if len(t) else None)
     flags = int(result.summary[S_FLAGS])
     m["allocation_flags"] = [n for bit, n in FLAG_NAMES.items() if flags & bit]
+    m["allocation"] = allocation_metrics(result)
+    m["time_saturated_s"] = m["allocation"]["time_saturated_s"]
     return m
+
+
+def allocation_metrics(result: Any) -> dict[str, Any]:
+    """The allocation's figures of a run: its method, the controller updates whose
+    allocation was not ``unconstrained`` (from the kernels' count of every update) and the
+    time they cover (updates times the control period, s), and, over the recorded samples
+    (``layout.ALLOC_NAMES``), the most active-set iterations and the largest force and
+    moment errors of the command against the wrench asked for (N, N m)."""
+    sc = result.scenario
+    n_sat = int(result.summary[L.S_SATURATED])
+    out: dict[str, Any] = {"method": sc.allocation.method, "saturated_updates": n_sat,
+                           "time_saturated_s": n_sat / sc.control_rate}
+    names = tuple(result.aux_names)
+    aux = result.aux
+    for key, col, unit in (("max_iterations", "alloc_iterations", ""),
+                           ("max_force_error", "alloc_force_error", "_N"),
+                           ("max_moment_error", "alloc_moment_error", "_Nm")):
+        vals = aux[:, names.index(col)] if col in names and len(aux) else np.zeros(0)
+        v = float(np.nanmax(vals)) if vals.size else None
+        out[key + unit] = int(v) if (v is not None and col == "alloc_iterations") else v
+    return out

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from . import numpy_baseline
+from .. import layout as L
 from ..errors import ConfigError
 
 BATCHES = (1, 100, 10000)
@@ -224,6 +225,32 @@ def _aero(quick: bool) -> dict[str, Any]:
             "ratio_aero_to_plain": rate_aero / rate_plain}
 
 
+def _allocation(quick: bool) -> dict[str, Any]:
+    """10,000 tilt-rotors (tilt-stabilize, random targets) with the paper's ``pinv_clip``
+    allocation and with the ``constrained`` one, timed in the same run, and the share of
+    controller updates the constrained allocation found saturated (those that run the
+    active-set solver)."""
+    from ..scenarios.scenario import load_scenario, scenario_with
+    from ..sim.batch import prepare_batch, random_targets
+
+    b, n = 10000, STEPS[quick][10000][0]
+    sc = load_scenario(VEHICLES["tilt"])
+    s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
+    R = random_targets(s, b, np.random.default_rng(0))
+    plain = prepare_batch(s, b, references=R)
+    con = prepare_batch(scenario_with(s, {"allocation.method": "constrained"}), b,
+                        references=R)
+    plain.run()
+    out = con.run()  # compile / warm
+    rate_plain = b * n / _best(plain.run, 3)
+    rate_con = b * n / _best(con.run, 3)
+    updates = b * (n // max(int(round(1.0 / (s.control_rate * s.dt))), 1))
+    return {"vehicles": b, "scenario": sc.name, "pinv_clip_vehicle_steps_per_s": rate_plain,
+            "constrained_vehicle_steps_per_s": rate_con,
+            "ratio_constrained_to_pinv_clip": rate_con / rate_plain,
+            "saturated_update_share": float(out.summary[:, L.S_SATURATED].sum()) / updates}
+
+
 ENV_SIZES = (1, 64, 1024)
 ENV_WORKLOADS = {"quad": ("rotorlab/QuadHover-v0", "rates"),
                  "tilt": ("rotorlab/TiltHover-v0", "wrench")}
@@ -320,12 +347,14 @@ def _print_env(res: dict[str, Any]) -> None:
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
     vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``,
-    the aerodynamics workload's under ``"aero"``."""
+    the aerodynamics workload's under ``"aero"``, the constrained allocation's under
+    ``"allocation"``."""
     base = numpy_baseline
     res = _workload("tilt", quick, base)
     res["conventional"] = _workload("conventional", quick, base)
     res["own_controller"] = _own_controller(quick)
     res["aero"] = _aero(quick)
+    res["allocation"] = _allocation(quick)
     res["quick"] = quick
     return res
 
@@ -437,6 +466,12 @@ def _print(res: dict[str, Any]) -> None:
           f"{a['vehicles']} tilt-rotors")
     print(f"  {a['aero_vehicle_steps_per_s']:.4g} vehicle-steps/s; without it "
           f"{a['plain_vehicle_steps_per_s']:.4g} (ratio {a['ratio_aero_to_plain']:.2f})")
+    c = res["allocation"]
+    print(f"constrained allocation, {c['vehicles']} tilt-rotors "
+          f"({100 * c['saturated_update_share']:.1f} % of updates saturated)")
+    print(f"  {c['constrained_vehicle_steps_per_s']:.4g} vehicle-steps/s; with pinv_clip "
+          f"{c['pinv_clip_vehicle_steps_per_s']:.4g} (ratio "
+          f"{c['ratio_constrained_to_pinv_clip']:.2f})")
 
 
 def run_bench(quick: bool = False, as_json: bool = False, env: bool = False,

@@ -68,10 +68,13 @@ SERVO_IDEAL, SERVO_FIRST_ORDER, SERVO_SECOND_ORDER = 0, 1, 2
 FLAG_NO_THRUST, FLAG_ROTOR_LIMIT, FLAG_TILT_LIMIT, FLAG_ROTOR_FLOOR = 1, 2, 4, 8
 STATUS_OK, STATUS_NONFINITE, STATUS_OVERSPEED, STATUS_FLIP = 0, 1, 2, 3
 SUMMARY_NAMES = ("pos_sq", "pos_max", "att_sq", "att_max", "rotor_max", "tilt_max",
-                 "samples", "flags")
+                 "samples", "flags", "saturated_updates")
 (S_POS_SQ, S_POS_MAX, S_ATT_SQ, S_ATT_MAX, S_ROTOR_MAX, S_TILT_MAX, S_SAMPLES,
- S_FLAGS) = range(8)
-NSUM = 8
+ S_FLAGS, S_SATURATED) = range(9)
+NSUM = 9
+SATURATED = 2 | 4 | 8
+"""The flags of a clipped command (rotor limit, tilt limit, rotor floor): an update the
+pinv-then-clip allocation saturated."""
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -744,6 +747,7 @@ def _run(X0, P, design, R, control, per_vehicle, dt, n_steps, flip_cos, overspee
                     out=summ[:, S_TILT_MAX])
             summ[:, S_SAMPLES] += 1.0
             flags_acc |= flags
+            summ[:, S_SATURATED] += (flags & SATURATED) != 0
             # stop at the controller: a clipped rotor (with overspeed_fails) or a non-finite
             # command (which wins), after the command is applied and sampled
             over = (flags & FLAG_ROTOR_LIMIT) != 0 if overspeed_fails else None

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit_alloc, jit_inline
-from ..group import at, load_rows, store_rows
+from ..group import G_ROWS, G_WREQ, at, load_rows, store_rows
 from ..elementary import atan2
 from ..geometry import conventional_mixer, wrench_matrix
 
@@ -62,8 +62,9 @@ def allocate_tilt(w: np.ndarray, A_pinv: np.ndarray, nmax: float, amax: float,
 
 
 # a lone vehicle's allocation in a group of one lane: the matrix (A^+ or the inverse mixer,
-# row-major), then the command
-_ONE = L.Layout("one_allocation")
+# row-major), then the command, after the rows of a whole group (where the kernels' entry
+# points write what they write of a group: G_WREQ)
+_ONE = L.Layout("one_allocation", start=G_ROWS)
 _MATRIX = _ONE.add("matrix", 8 * 6)
 _COMMAND = _ONE.add("command", L.NU)
 _ONE_ROWS = _ONE.size
@@ -122,8 +123,11 @@ def tilt_commands(fx: float, fy: float, fz: float, mx: float, my: float, mz: flo
     (``layout.LANES``): the wrench as scalars, ``A^+`` row-major in the 48 rows from row
     ``a`` (inside a controller vector), the command written to the rows from row ``u``.
     The four rotors are unrolled by hand (a loop inside the lane loop would keep it from
-    vectorising)."""
+    vectorising). The wrench is kept in rows ``G_WREQ`` for the constrained allocation
+    (``control.constrained``)."""
     flags = FLAG_NO_THRUST if fz >= 0.0 else 0
+    G[at(G_WREQ, l)], G[at(G_WREQ + 1, l)], G[at(G_WREQ + 2, l)] = fx, fy, fz
+    G[at(G_WREQ + 3, l)], G[at(G_WREQ + 4, l)], G[at(G_WREQ + 5, l)] = mx, my, mz
     flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 0)
     flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 1)
     flags |= _tilt_rotor(fx, fy, fz, mx, my, mz, G, l, a, nmax, amax, u, 2)
@@ -166,8 +170,11 @@ def rotor_commands(thrust: float, mx: float, my: float, mz: float, G: np.ndarray
                    m: int, nmax: float, u: int) -> int:
     """``mix_conventional`` for the kernels, on lane ``l`` of group array ``G``: the inverse
     mixer row-major in the 16 rows from row ``m``, the command written from row ``u`` (the
-    rotors unrolled by hand, as in ``tilt_commands``)."""
+    rotors unrolled by hand, as in ``tilt_commands``), the wrench ``(0, 0, -T, Mx, My, Mz)``
+    kept in rows ``G_WREQ``."""
     flags = FLAG_NO_THRUST if thrust <= 0.0 else 0
+    G[at(G_WREQ, l)], G[at(G_WREQ + 1, l)], G[at(G_WREQ + 2, l)] = 0.0, 0.0, -thrust
+    G[at(G_WREQ + 3, l)], G[at(G_WREQ + 4, l)], G[at(G_WREQ + 5, l)] = mx, my, mz
     flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 0)
     flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 1)
     flags |= _mix_rotor(thrust, mx, my, mz, G, l, m, nmax, u, 2)

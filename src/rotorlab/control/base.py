@@ -33,6 +33,7 @@ from .._jit import jit_alloc
 from ..errors import ConfigError
 from ..group import G_AUX, G_C, G_P, G_R, G_ROWS, G_U, G_X, W, load_rows, store_rows
 from ..registry import Registry
+from .constrained import Allocation, allocation_block
 
 VEHICLE_KINDS = ("tilt_rotor", "conventional")
 """``tilt_rotor``: rotors that tilt (``tilt_max > 0``); ``conventional``: fixed rotors."""
@@ -101,6 +102,16 @@ def new_vector(P: np.ndarray) -> np.ndarray:
     C[L.CM_MASS], C[L.CM_G] = P[L.P_MASS], P[L.P_G]
     C[L.CM_IXX], C[L.CM_IYY], C[L.CM_IZZ] = P[L.P_IXX], P[L.P_IYY], P[L.P_IZZ]
     C[L.CM_NMAX], C[L.CM_TILT_MAX] = P[L.P_NMAX], P[L.P_TILT_MAX]
+    set_allocation(C, Allocation(), P)
+    return C
+
+
+def set_allocation(C: np.ndarray, config: Allocation, P: np.ndarray) -> np.ndarray:
+    """Controller vector ``C`` with its allocation slots (``layout.CM_ALLOC``) designed by
+    ``config`` for the vehicle of parameters ``P`` (the tilt-rotor when ``P``'s tilt limit
+    is positive); returns ``C``."""
+    block = allocation_block(config, P, bool(np.asarray(P)[L.P_TILT_MAX] > 0.0))
+    C[L.CM_ALLOC:L.CM_ALLOC + block.size] = block
     return C
 
 

@@ -32,6 +32,7 @@ from ..errors import ConfigError
 from ..geometry import LAYOUTS
 from ..references.base import REFERENCES
 from . import scenario as scn
+from ..control.constrained import Allocation
 from .objects import Initial, Limits, Metrics, Output, Scenario
 
 _TOP_DOCS = {
@@ -58,6 +59,8 @@ _TOP_DOCS = {
     "limits": ("table", "", "", "when a run fails, and how actuators saturate"),
     "metrics": ("table", "", "", "how metrics.json is computed"),
     "output": ("table", "", "", "what is recorded"),
+    "allocation": ("table", "", "", "how the controller's wrench becomes rotor speeds and "
+                   "tilts (table below)"),
 }
 """Top-level keys: (type, unit, default, description); the default ``None`` is read from
 :class:`Scenario`."""
@@ -297,7 +300,7 @@ def sections() -> list[Section]:
     out += list(_typed_sections("reference", REFERENCES, False, examples))
     out += list(_typed_sections("disturbances", DISTURBANCES, True, examples))
     for cls, title in ((Initial, "[initial]"), (Limits, "[limits]"), (Metrics, "[metrics]"),
-                       (Output, "[output]")):
+                       (Output, "[output]"), (Allocation, "[allocation]")):
         out.append(Section(title, (cls.__doc__ or "").strip().split("\n\n")[0].replace(
             "\n", " "), tuple(config_keys(cls))))
     return out

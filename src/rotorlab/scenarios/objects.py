@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .. import layout as L
-from ..control.base import ControllerSpec
+from ..control.base import ControllerSpec, set_allocation
+from ..control.constrained import Allocation
 from ..control.base import spec_of as controller_spec
 from ..disturbances.base import pack_disturbances
 from ..errors import ConfigError
@@ -229,6 +230,9 @@ class Scenario:
         control_rate: controller updates per second, Hz (default ``1 / dt``); the command
             is held between updates.
         limits, metrics, output: see those classes.
+        allocation: how the controller's wrench becomes commands
+            (``control.constrained.Allocation``: ``pinv_clip``, the default, or
+            ``constrained``).
         name, description, notes: identification.
         vehicle_source: the preset the vehicle came from (a name or a path; empty for a
             vehicle built in Python), for writing ``scenario.toml``.
@@ -246,6 +250,7 @@ class Scenario:
     limits: Limits = field(default_factory=Limits)
     metrics: Metrics = field(default_factory=Metrics)
     output: Output = field(default_factory=Output)
+    allocation: Allocation = field(default_factory=Allocation)
     name: str = "custom"
     description: str = ""
     notes: str = ""
@@ -255,7 +260,7 @@ class Scenario:
         n = "Scenario"
         for k, cls in (("vehicle", VehicleParams), ("model", ModelOptions),
                        ("initial", Initial), ("limits", Limits), ("metrics", Metrics),
-                       ("output", Output)):
+                       ("output", Output), ("allocation", Allocation)):
             if not isinstance(getattr(self, k), cls):
                 raise ConfigError(n, k, f"must be a {cls.__name__}, got "
                                   f"{type(getattr(self, k)).__name__}")
@@ -296,6 +301,12 @@ class Scenario:
             raise ConfigError(n, "output.sample_period",
                               f"must divide the duration {duration:g} s into whole samples")
         self.initial.state(self.vehicle)    # rotor speed and tilts within the limits
+        if self.allocation.method != "pinv_clip":
+            if spec.name == "open_loop":
+                raise ConfigError(n, "allocation.method",
+                                  "the open_loop controller asks for no wrench: its "
+                                  "commands are not allocated")
+            self.allocation.check_hover(self.vehicle, n)
 
     # --- what the kernels take -----------------------------------------------------------
     @property
@@ -337,9 +348,10 @@ class Scenario:
         """The controller vector designed for plant parameters ``P`` (default: the
         scenario's vehicle), with the scenario's control period (``layout.CM_PERIOD``, s),
         which a controller with integrators integrates over."""
-        C = self.controller_spec.pack(self.controller, self.params if P is None else P)
+        P = self.params if P is None else P
+        C = self.controller_spec.pack(self.controller, P)
         C[L.CM_PERIOD] = 1.0 / self.control_rate
-        return C
+        return set_allocation(C, self.allocation, P)
 
     @property
     def x0(self) -> np.ndarray:

@@ -20,6 +20,7 @@ from typing import Any, Mapping
 
 from .. import config as cfg
 from ..control.base import CONTROLLERS
+from ..control.constrained import Allocation
 from ..disturbances.base import DISTURBANCES
 from ..errors import ConfigError
 from ..params import (ModelOptions, VehicleParams, check_keys, check_nesting, check_number,
@@ -30,7 +31,7 @@ from .objects import MAX_COUNT, Initial, Limits, Metrics, Output, Scenario
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
         "vehicle_overrides", "model", "controller", "reference", "disturbances", "initial",
-        "limits", "metrics", "output", "notes")
+        "limits", "metrics", "output", "allocation", "notes")
 _VEH_OVERRIDE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "j_rotor", "j_tilt",
                  "arm_length", "rotor_speed_max", "tilt_max_deg", "tilt_rate_max",
                  "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
@@ -286,6 +287,8 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
         "limits.": cfg.from_table(Limits, _table(src, raw, "limits"), src, "limits."),
         "metrics.": cfg.from_table(Metrics, _table(src, raw, "metrics"), src, "metrics."),
         "output.": cfg.from_table(Output, _table(src, raw, "output"), src, "output."),
+        "allocation.": cfg.from_table(Allocation, _table(src, raw, "allocation"), src,
+                                      "allocation."),
     }
     disturbances = _disturbances(raw, src)
     for i, d in enumerate(disturbances):
@@ -296,7 +299,8 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
         return Scenario(
             vehicle=vehicle, model=model, controller=controller, reference=reference,
             disturbances=disturbances, initial=parts["initial."], limits=parts["limits."],
-            metrics=parts["metrics."], output=parts["output."], **timing,
+            metrics=parts["metrics."], output=parts["output."],
+            allocation=parts["allocation."], **timing,
             name=str(raw["name"]), description=str(raw.get("description", "")),
             notes=str(raw.get("notes", "")), vehicle_source=preset)
     except ConfigError as e:
@@ -339,6 +343,7 @@ def resolved_tables(sc: Scenario) -> dict[str, Any]:
     d["limits"] = cfg.to_table(sc.limits)
     d["metrics"] = cfg.to_table(sc.metrics)
     d["output"] = {"sample_period": sc.sample_period}
+    d["allocation"] = cfg.to_table(sc.allocation)
     return d
 
 

@@ -138,7 +138,7 @@ class PreparedBatch:
         rec_x = np.zeros((n, cap, L.NX))
         rec_u = np.zeros((n, cap, L.NU))
         rec_r = np.zeros((n, cap, L.NR))
-        rec_aux = np.zeros((n, cap, L.NAUX))
+        rec_aux = np.zeros((n, cap, L.NREC_AUX))
         summary = np.zeros((n, NSUM))
         status = np.zeros(n, dtype=np.int64)
         steps = np.zeros(n, dtype=np.int64)
@@ -171,7 +171,7 @@ class PreparedBatch:
         out = BatchResult(final_state=X, status=status, steps=steps, summary=summary,
                           references=self.R.copy(),
                           final_reference=reference_at(self.ref_kind, self.R, steps * self.dt),
-                          aux_names=spec.aux_names)
+                          aux_names=tuple(spec.aux_names) + L.ALLOC_NAMES)
         if self.sample_every:
             m = int(n_rec.max()) if n else 0
             out.t = np.arange(m) * self.sample_every * self.dt

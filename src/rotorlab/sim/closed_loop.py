@@ -31,13 +31,13 @@ from ..control.allocation import FLAG_ROTOR_LIMIT
 from ..control.base import CONTROLLERS
 from ..elementary import atan2
 from ..frames import euler_quat_components
-from ..group import (G_AUX, G_C, G_CACHE, G_CFLAGS, G_CHK, G_CIN, G_CS, G_DP, G_DS, G_EXT,
+from ..group import (G_ALLOC, G_AUX, G_C, G_CACHE, G_CFLAGS, G_CHK, G_CIN, G_CS, G_DP, G_DS, G_EXT,
                      G_K1, G_K2, G_K3, G_K4, G_LIVE, G_OBS, G_P, G_R, G_ROWS, G_RP, G_STATUS,
                      G_SUM, G_T, G_TRIG, G_U, G_W, G_X, at, load_rows, store_rows)
 from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
                       LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM,
                       S_ATT_MAX, S_ATT_SQ, S_FLAGS, S_POS_MAX, S_POS_SQ, S_ROTOR_MAX,
-                      S_SAMPLES, S_TILT_MAX)
+                      S_SAMPLES, S_SATURATED, S_TILT_MAX)
 from ..models.dynamics import attitude_state
 from ..references import REFERENCES
 from .dispatch import (call_keyed, control_step, disturbance_step, kernel_key,
@@ -201,7 +201,7 @@ def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.
         rec_u[b, n, i] = G[at(G_U + i, l)]
     for i in range(L.NR):
         rec_r[b, n, i] = G[at(G_R + i, l)]
-    for i in range(L.NAUX):
+    for i in range(L.NREC_AUX):             # G_AUX, then G_ALLOC
         rec_aux[b, n, i] = G[at(G_AUX + i, l)]
 
 
@@ -278,6 +278,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
                 failing = failing or (code != STATUS_OK and G[at(G_LIVE, l)] != 0.0)
                 s = G_SUM + S_FLAGS
                 G[at(s, l)] = float(int(G[at(s, l)]) | fl)
+                G[at(G_SUM + S_SATURATED, l)] += 1.0 if G[at(G_ALLOC, l)] != 0.0 else 0.0
             for l in range(nl):
                 apply_command(G, l)
             if k % summary_every == 0:
@@ -380,7 +381,7 @@ def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarr
             "summary": (summary, (n, NSUM))}
     cap = rec_x.shape[1] if rec_x.ndim == 3 else -1
     want.update({"rec_x": (rec_x, (n, cap, L.NX)), "rec_u": (rec_u, (n, cap, L.NU)),
-                 "rec_r": (rec_r, (n, cap, L.NR)), "rec_aux": (rec_aux, (n, cap, L.NAUX))})
+                 "rec_r": (rec_r, (n, cap, L.NR)), "rec_aux": (rec_aux, (n, cap, L.NREC_AUX))})
     for name, (a, shape) in want.items():
         if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
             raise ValueError(f"{name} must be a C-contiguous float64 array of shape {shape}, "

@@ -29,6 +29,7 @@ from .. import control, disturbances, references  # noqa: F401  (registers the b
 from .. import layout as L
 from .._jit import compile_notice
 from ..control.base import CONTROLLERS, ControllerSpec
+from ..control.constrained import allocation_pass
 from ..disturbances.base import DISTURBANCES, DisturbanceSpec
 from ..group import G_DP, G_DS, G_EXT, at
 from ..references.base import REFERENCES, ReferenceSpec
@@ -100,7 +101,9 @@ def _chain(fns: list[Any], i: int = 0) -> Any:
 
 def control_step(key: str, code: int, G: np.ndarray, nl: int) -> None:
     """Run controller ``code`` (registration index) for lanes ``0:nl`` of group array
-    ``G``: command ``G_U``, diagnostics ``G_AUX``, flags ``G_CFLAGS``. Compiled code only."""
+    ``G``, then the allocation pass (``control.constrained.allocation_pass``: the
+    constrained allocation where a lane's controller vector asks for it): command ``G_U``,
+    diagnostics ``G_AUX`` and ``G_ALLOC``, flags ``G_CFLAGS``. Compiled code only."""
     raise NotImplementedError("called from compiled code only")
 
 
@@ -113,6 +116,7 @@ def _control_step(key, code, G, nl):  # type: ignore[no-untyped-def]
 
     def impl(key, code, G, nl):  # type: ignore[no-untyped-def]
         chain(code, G, nl)
+        allocation_pass(G, nl)
     return impl
 
 

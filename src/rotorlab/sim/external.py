@@ -271,7 +271,7 @@ class Stepper:
         self.X, self.ref_kind, self.dt, self.ctrl_every = X, ref_kind, dt, ctrl_every
         self.limits, self.rec_every = limits, rec_every
         self.rec = rec if rec is not None else tuple(
-            np.zeros((n, 0, m)) for m in (L.NX, L.NU, L.NR, L.NAUX))
+            np.zeros((n, 0, m)) for m in (L.NX, L.NU, L.NR, L.NREC_AUX))
         self.summary = summary if summary is not None else np.zeros((n, L.NSUM))
         self.status = status if status is not None else np.zeros(n, dtype=np.int64)
         self.steps = steps if steps is not None else np.zeros(n, dtype=np.int64)

@@ -19,7 +19,7 @@ from typing import Any
 from .. import layout as L
 from ..errors import ConfigError
 
-RECORD_COLUMNS = L.NX + L.NU + L.NR + L.NAUX
+RECORD_COLUMNS = L.NX + L.NU + L.NR + L.NREC_AUX
 """Doubles recorded per sample: state, command, reference, controller diagnostics."""
 
 MAX_MEMORY_ENV = "ROTORLAB_MAX_MEMORY_GB"

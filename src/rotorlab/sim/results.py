@@ -71,10 +71,12 @@ AUX_NAMES = _AuxNames()
 
 
 def aux_names_for(controller_kind: str) -> tuple[str, ...]:
-    """Names of the ``layout.NAUX`` diagnostics columns of a controller kind: ``AUX_NAMES``,
-    or ``aux1 .. aux8`` for a kind without names (open loop)."""
+    """Names of the ``layout.NREC_AUX`` diagnostics columns recorded for a controller kind:
+    its ``layout.NAUX`` (``AUX_NAMES``, or ``aux1 .. aux8`` for a kind without names),
+    then the allocation's ``layout.ALLOC_NAMES``."""
     names = AUX_NAMES.get(controller_kind)
-    return names if names is not None else tuple(f"aux{i + 1}" for i in range(L.NAUX))
+    own = names if names is not None else tuple(f"aux{i + 1}" for i in range(L.NAUX))
+    return tuple(own) + L.ALLOC_NAMES
 
 
 # the slices of each group, from the layout's index constants
@@ -280,11 +282,13 @@ class SimResult(Recordings):
         x: states ``(n, NX)`` (``layout.STATE_NAMES``).
         u: commands held at each sample ``(n, NU)``.
         r: references ``(n, NR)`` (``layout.REFERENCE_NAMES``).
-        aux: controller diagnostics ``(n, NAUX)`` (named by ``aux_names``).
+        aux: controller diagnostics, then the allocation's ``(n, NREC_AUX)`` (named by
+            ``aux_names``).
         status: how the run ended.  message: status text with the time of the failure.
         scenario: what ran.  steps: plant steps taken.
         summary: the kernel's running summary (see ``closed_loop.S_*``).
-        aux_names: names of the ``aux`` columns (default: ``aux_names_for`` the scenario's
+        aux_names: names of the ``aux`` columns (the controller's ``NAUX`` alone are
+            followed by ``layout.ALLOC_NAMES``; default: ``aux_names_for`` the scenario's
             ``controller_kind``).
     """
 
@@ -304,8 +308,11 @@ class SimResult(Recordings):
         if self.aux_names is None:
             self.aux_names = aux_names_for(self.scenario.controller_kind)
         self.aux_names = tuple(self.aux_names)
-        if len(self.aux_names) != L.NAUX:
-            raise ValueError(f"aux_names must name {L.NAUX} columns, got {self.aux_names}")
+        if len(self.aux_names) == L.NAUX:        # a controller's own: the allocation's after
+            self.aux_names += L.ALLOC_NAMES
+        if len(self.aux_names) != L.NREC_AUX:
+            raise ValueError(f"aux_names must name {L.NREC_AUX} columns, got "
+                             f"{self.aux_names}")
 
     def _recording(self, name: str) -> np.ndarray:
         return getattr(self, name)
@@ -399,7 +406,7 @@ class BatchResult(Recordings):
     times: np.ndarray | None = None
     references: np.ndarray | None = None
     final_reference: np.ndarray | None = None
-    aux_names: tuple[str, ...] = tuple(f"aux{i + 1}" for i in range(L.NAUX))
+    aux_names: tuple[str, ...] = tuple(f"aux{i + 1}" for i in range(L.NAUX)) + L.ALLOC_NAMES
 
     def _recording(self, name: str) -> np.ndarray:
         a = getattr(self, name)

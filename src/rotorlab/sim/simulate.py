@@ -140,7 +140,7 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
     C = sc.controller_vector()[None]
     Rp = sc.reference_params[None]
     D = sc.disturbance_params[None]
-    rec = tuple(np.zeros((1, cap, m)) for m in (L.NX, L.NU, L.NR, L.NAUX))
+    rec = tuple(np.zeros((1, cap, m)) for m in (L.NX, L.NU, L.NR, L.NREC_AUX))
     limits = limits_vector(sc)
     summary = np.zeros((1, NSUM))
     status = np.zeros(1, dtype=np.int64)

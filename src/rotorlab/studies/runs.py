@@ -188,7 +188,7 @@ CHUNK_MEMORY = 256e6
 def fitted_chunk(sc: Scenario, chunk: int) -> int:
     """``chunk``, made smaller (a multiple of ``layout.LANES``, at least one group) when its
     recordings at the scenario's sample period would pass :data:`CHUNK_MEMORY`."""
-    per_vehicle = (sc.n_steps // sc.sample_every + 2) * (L.NX + L.NU + L.NR + L.NAUX) * 8
+    per_vehicle = (sc.n_steps // sc.sample_every + 2) * (L.NX + L.NU + L.NR + L.NREC_AUX) * 8
     fit = int(CHUNK_MEMORY // per_vehicle) // L.LANES * L.LANES
     return max(L.LANES, min(chunk, fit))
 

@@ -9,6 +9,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from .. import layout as L
+
 from ..control.base import CONTROLLERS
 from ..scenarios.scenario import load_scenario
 from ..sim.results import SimResult
@@ -65,5 +67,39 @@ def readme_markdown() -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
+ALLOCATION_CASES = ("tilt-step-20m", "tilt-attitude-60", "lqr-waypoint-20m")
+"""The scenarios of the README's allocation table: steps past what the rotors give at once."""
+ALLOCATION_VARIANTS = {"pinv_clip": {},
+                       "constrained": {"allocation.method": "constrained"}}
+"""Each case's runs, as ``--set`` overrides of its scenario file."""
+
+
+def allocation_markdown() -> str:
+    """The README's allocation table: each of :data:`ALLOCATION_CASES` flown with each of
+    :data:`ALLOCATION_VARIANTS` (``rotorlab run NAME --set KEY=VALUE ...``): the status
+    (and the time of a failure), the time the allocation was saturated, the final position
+    error and the largest attitude error (the angle between the attitude and its reference) (``tests/test_readme.py`` checks the README's copy)."""
+    from ..analysis.metrics import compute_metrics
+    from ..scenarios.scenario import scenario_with
+    from ..sim.simulate import simulate
+
+    out = ["| scenario | allocation | status | time saturated (s) | final position error (m) "
+           "| largest attitude error (deg) |", "| --- | --- | --- | --- | --- | --- |"]
+    for case in ALLOCATION_CASES:
+        base = load_scenario(case)
+        for variant, sets in ALLOCATION_VARIANTS.items():
+            res = simulate(scenario_with(base, sets) if sets else base)
+            m = compute_metrics(res)
+            status = m["status"] if res.status.label == "ok" else (
+                f"{m['status']} at {m['simulated_s']:.2f} s")
+            final = np.linalg.norm(res.position[-1] - res.position_ref[-1])
+            att = np.degrees(res.summary[L.S_ATT_MAX])
+            out.append(f"| `{case}` | {variant} | {status} | {m['time_saturated_s']:.3f} | "
+                       f"{final:.2g} | {att:.3g} |")
+    return "\n".join(out) + "\n"
+
+
 if __name__ == "__main__":  # pragma: no cover
     print(readme_markdown(), end="")
+    print()
+    print(allocation_markdown(), end="")

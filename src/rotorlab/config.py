@@ -7,7 +7,8 @@ in ``__post_init__``. Its TOML table is derived from its fields:
 * a field with ``metadata={"deg": True}`` holds radians and is written in degrees under
   the key ``<name>_deg`` (files use degrees only where a key says ``_deg``);
 * a ``tuple[float, ...]`` field is a list of numbers; a field whose type is another config
-  dataclass is a sub-table;
+  dataclass is a sub-table, and one of type ``C | None`` (default ``None``) an optional
+  sub-table;
 * ``metadata={"unit": ..., "doc": ...}`` documents the key.
 
 ``from_table`` rejects unknown keys, checks types, and reports any problem, including those
@@ -39,6 +40,19 @@ def _hints(cls: type) -> dict[str, Any]:
 
 def _is_config(tp: Any) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def config_type(tp: Any) -> Any:
+    """The config dataclass a field of type ``tp`` holds as a sub-table: ``tp`` itself, or
+    ``C`` of an optional ``C | None`` (no sub-table, the default ``None``, when the file
+    leaves it out); ``None`` for a field that is not a sub-table."""
+    if _is_config(tp):
+        return tp
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1 and _is_config(args[0]):
+            return args[0]
+    return None
 
 
 def _number(src: str, key: str, v: Any) -> float:
@@ -97,12 +111,13 @@ def from_table(cls: type, table: Mapping[str, Any], src: str, prefix: str = "",
     kwargs = {}
     for key, f in fields.items():
         tp = hints[f.name]
-        if key in table and _is_config(tp):
+        sub = config_type(tp)
+        if key in table and sub is not None:
             if not isinstance(table[key], Mapping):
                 raise ConfigError(src, prefix + key, "must be a table")
             sub_base = getattr(base, f.name) if base is not None else (
                 f.default if f.default is not dataclasses.MISSING else None)
-            kwargs[f.name] = from_table(tp, table[key], src, prefix + key + ".",
+            kwargs[f.name] = from_table(sub, table[key], src, prefix + key + ".",
                                         base=sub_base)
         elif key in table:
             kwargs[f.name] = _value(src, prefix + key, tp, table[key],

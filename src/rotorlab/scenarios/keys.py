@@ -200,11 +200,13 @@ def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
         if f.name in skip:
             continue
         tp = hints[f.name]
-        if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        sub_tp = cfg.config_type(tp)
+        if sub_tp is not None:
             sub = (getattr(defaults, f.name) if defaults is not None else
                    f.default if f.default is not dataclasses.MISSING else None)
-            yield from config_keys(tp, f"{prefix}{f.name}.",
-                                   example=getattr(example, f.name, None), defaults=sub)
+            yield from config_keys(sub_tp, f"{prefix}{f.name}.",
+                                   example=getattr(example, f.name, None)
+                                   or _example_of(sub_tp), defaults=sub)
             continue
         deg = bool(f.metadata.get("deg"))
         if defaults is not None:
@@ -217,6 +219,17 @@ def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
             default = _show(f.default, deg)
         yield Key(prefix + row["key"], _type_name(tp), row["unit"], default,
                   _allowed(example, f, tp), row["doc"] or docs.get(f.name, ""))
+
+
+def _example_of(cls: type) -> Any:
+    """A valid instance of config dataclass ``cls`` with every required number 1 (an
+    optional sub-table that no built-in scenario has), or ``None``."""
+    hints = typing.get_type_hints(cls)
+    try:
+        return cls(**{f.name: 1.0 for f in dataclasses.fields(cls) if f.init
+                      and f.default is dataclasses.MISSING and hints[f.name] is float})
+    except (TypeError, ConfigError):
+        return None
 
 
 def _examples() -> dict[type, Any]:

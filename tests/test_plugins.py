@@ -54,7 +54,9 @@ INSTANCES: dict[str, dict[str, list[Any]]] = {
     },
     "reference": {
         "setpoint": [rl.Setpoint(position=(0.4, -0.3, -0.2),
-                                 attitude=(0.05, -0.04, math.radians(30.0)))],
+                                 attitude=(0.05, -0.04, math.radians(30.0))),
+                     rl.Setpoint(position=(0.4, -0.3, -0.2), attitude=(0.0, 0.0, 0.1),
+                                 shaping=rl.MinJerk(speed_max=1.0, acceleration_max=4.0))],
         "helix": [rl.Helix(radius=0.5, rate=2.0, climb_rate=0.4, t_start=0.05)],
         "circle": [rl.Circle(radius=0.5, period=1.0, position=(0.0, 0.0, -1.0))],
         "attitude_square": [rl.AttitudeSquare(amplitude=math.radians(10.0), period=0.1,
@@ -167,8 +169,9 @@ def test_reference_flies_bit_identical_alone_and_in_a_batch(name):
     for b, res in enumerate(alone):
         _assert_same(res, batch, b)
     assert np.any(alone[0].x != alone[1].x)                 # three different flights
-    if rl.REFERENCES.get(name).tracks or name == "attitude_square":
-        # the reference moves during the run, and the recording shows it
+    if rl.REFERENCES.get(name).tracks or name in ("attitude_square", "setpoint"):
+        # the reference moves during the run (the last setpoint is shaped, from each
+        # vehicle's own start), and the recording shows it
         assert np.any(alone[0].r[-1] != alone[0].r[0])
 
 

@@ -26,8 +26,8 @@ from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_eff
                        wrench_matrix)
 from .linear import LinearModel, OperatingPoint, linearize, linearize_closed_loop, trim
 from .params import ModelOptions, MotorParams, VehicleParams, load_preset, pack
-from .references import (REFERENCES, AttitudeSquare, Circle, Helix, ReferenceSpec, Setpoint,
-                         register_reference)
+from .references import (REFERENCES, AttitudeSquare, Circle, Helix, MinJerk, ReferenceSpec,
+                         Setpoint, register_reference)
 from .scenarios.objects import Initial, Limits, Metrics, Output, Scenario
 from .scenarios.scenario import builtin_names, load_scenario
 from .sim.batch import BatchResult, perturbed_params, random_targets, simulate_batch
@@ -41,7 +41,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Actuators", "Aero", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
     "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
-    "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
+    "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "MinJerk", "ModelOptions", "MotorParams",
     "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
     "SimResult", "Status", "StudyResult", "VehicleParams", "Wrench", "animate", "builtin_names",

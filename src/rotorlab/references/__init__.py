@@ -13,9 +13,10 @@ from .base import REFERENCES, ReferenceBase, ReferenceSpec, register_reference, 
 from .circle import Circle
 from .helix import Helix
 from .setpoint import Setpoint
+from .shaping import MinJerk
 
 REF_SETPOINT = REFERENCES.code("setpoint")
 """Kernel code of the setpoint reference (codes follow registration order)."""
 
-__all__ = ["AttitudeSquare", "Circle", "Helix", "NRP", "REFERENCES", "REF_SETPOINT",
+__all__ = ["AttitudeSquare", "Circle", "Helix", "MinJerk", "NRP", "REFERENCES", "REF_SETPOINT",
            "ReferenceBase", "ReferenceSpec", "Setpoint", "register_reference", "spec_of"]

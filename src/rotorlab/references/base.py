@@ -13,7 +13,10 @@ own values from ``layout.RP_OWN0``. A reference module registers a :class:`Refer
   Euler angles and their derivatives, ``layout.REFERENCE``), which already hold the base
   pose and zero derivatives; ``rp`` is the row of its parameter vector;
 * ``tracks``: whether it moves continuously (tracking metrics, such as the RMSE from
-  ``t_start``, apply) or holds poses (step metrics apply).
+  ``t_start``, apply) or holds poses (step metrics apply);
+* optionally ``pack_start(config, Rp, start)``: the slots that depend on where the vehicle
+  starts (``start = (position, attitude)``, m and rad; the setpoint's shaped segment
+  starts there), written after the rest of ``Rp``, whose base pose it may read.
 """
 
 from __future__ import annotations
@@ -70,14 +73,19 @@ class ReferenceSpec:
     pack_own: Callable[[Any, np.ndarray], None]
     tracks: bool
     description: str = ""
+    pack_start: Callable[[Any, np.ndarray, Any], None] | None = None
 
-    def pack(self, config: Any) -> np.ndarray:
-        """The reference parameter vector ``Rp`` of ``config``."""
+    def pack(self, config: Any, start: Any = None) -> np.ndarray:
+        """The reference parameter vector ``Rp`` of ``config`` for a vehicle that starts
+        at ``start = (position, attitude)`` (m, world NED; rad, Euler ZYX), which only a
+        reference with ``pack_start`` reads."""
         Rp = np.zeros(L.NRP)
         Rp[L.RP_POS0:L.RP_POS0 + 3] = config.position
         Rp[L.RP_ATT0:L.RP_ATT0 + 3] = config.attitude
         Rp[L.RP_T_START] = config.t_start
         self.pack_own(config, Rp)
+        if self.pack_start is not None:
+            self.pack_start(config, Rp, start)
         return Rp
 
 

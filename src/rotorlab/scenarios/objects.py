@@ -325,8 +325,15 @@ class Scenario:
 
     @property
     def reference_params(self) -> np.ndarray:
-        """The reference's parameter vector (``layout.REF_PARAMS``)."""
-        return self.reference_spec.pack(self.reference)
+        """The reference's parameter vector (``layout.REF_PARAMS``), for a vehicle that
+        starts at the initial pose."""
+        return self.reference_spec.pack(self.reference, start=self.reference_start)
+
+    @property
+    def reference_start(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Where the reference's shaped segment starts, if it has one: the initial
+        ``(position, attitude)``, m (world NED) and rad (Euler ZYX)."""
+        return self.initial.position, self.initial.attitude
 
     @property
     def disturbance_params(self) -> np.ndarray:

@@ -28,7 +28,7 @@ from ..references.base import REFERENCES
 from ..scenarios.objects import Scenario
 from .closed_loop import run_batch
 from .external import fly_external
-from .results import BatchResult, reference_at
+from .results import BatchResult, _euler_of, reference_at
 from .simulate import limits_vector, make_scenario
 from .uncertainty import Distribution, draw
 
@@ -219,6 +219,8 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
     P = derive(_rows(params, P0, n, L.NP, "params",
                      L.PARAM_NAMES).copy())   # never change the caller's
     R = _rows(references, sc.reference_params, n, NRP, "references")
+    if references is None and x0 is not None:   # a shaped setpoint starts at each vehicle
+        _pack_starts(sc, R, X[:, L.PX:L.PX + 3], _euler_of(X[:, L.QW:L.QZ + 1]))
     D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances", allow_inf=True)
     check_vehicles(X, P)
     if redesign:
@@ -342,4 +344,17 @@ def random_targets(scenario: Scenario, n: int, rng: np.random.Generator, *,
     R[:, 0:3] += rng.uniform(-position_spread, position_spread, (n, 3))
     if attitude_spread:
         R[:, 3:6] += rng.uniform(-attitude_spread, attitude_spread, (n, 3))
+    pos, att = scenario.reference_start
+    _pack_starts(scenario, R, np.tile(pos, (n, 1)), np.tile(att, (n, 1)))
     return R
+
+
+def _pack_starts(sc: Scenario, R: np.ndarray, positions: np.ndarray,
+                 attitudes: np.ndarray) -> None:
+    """Rewrite what depends on the start in each row of ``R`` (``(n, NRP)``: a shaped
+    setpoint's segment, ``ReferenceSpec.pack_start``) for vehicle ``b`` starting at
+    ``positions[b]`` (m) and ``attitudes[b]`` (rad), to the target in that row."""
+    spec = sc.reference_spec
+    if spec.pack_start is not None:
+        for b in range(len(R)):
+            spec.pack_start(sc.reference, R[b], (positions[b], attitudes[b]))

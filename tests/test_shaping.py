@@ -1,0 +1,226 @@
+"""Reference shaping (``[reference.shaping] type = "min_jerk"``): the setpoint's
+minimum-jerk segment from the initial position, against the quintic written out here.
+
+* the reference the kernels give (``sim.results.reference_at``, the function the closed
+  loop calls) equals ``p0 + (p1 - p0) (10 s^3 - 15 s^4 + 6 s^5)`` and its first two
+  derivatives at sample times, with ``T`` computed here from the peak-speed and
+  peak-acceleration factors 15/8 and 10/sqrt(3);
+* on a fine grid the binding limit is met to 1e-9 and the other one is kept;
+* the segment joins the start and the held setpoint continuously;
+* without shaping every built-in scenario's reference vector, hence its flight, is the
+  step it was; with shaping a large step saturates the rotors less, or not at all;
+* bad shaping keys are one-line errors from a file, from ``--set`` and from Python.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rotorlab as rl
+from rotorlab import layout as L
+from rotorlab.scenarios import scenario as scn
+from rotorlab.sim.results import reference_at
+
+from cli_call import call
+
+SETPOINT = rl.REFERENCES.code("setpoint")
+START = np.array([1.0, -2.0, 0.5])
+TARGET = np.array([7.0, 2.0, -4.0])
+
+
+def _quintic(t: np.ndarray, p0: np.ndarray, p1: np.ndarray, T: float):
+    s = np.clip(t / T, 0.0, 1.0)[:, None]
+    d = p1 - p0
+    pos = p0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    vel = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+    acc = d * (60 * s - 180 * s**2 + 120 * s**3) / T**2
+    return pos, vel, acc
+
+
+def _duration(D: float, v: float, a: float) -> float:
+    # min-jerk: peak speed 15/8 D/T, peak acceleration 10/sqrt(3) D/T^2
+    return max(15 / 8 * D / v, math.sqrt(10 / math.sqrt(3) * D / a))
+
+
+def _scenario(v: float, a: float, start=START, target=TARGET, **kw) -> rl.Scenario:
+    ref = rl.Setpoint(position=tuple(target), attitude=(0.0, 0.0, 0.2),
+                      shaping=rl.MinJerk(speed_max=v, acceleration_max=a))
+    return rl.Scenario(vehicle=rl.load_preset("paper2"), controller=rl.LQRConfig(),
+                       reference=ref, initial=rl.Initial(position=tuple(start)), **kw)
+
+
+def _ref(sc: rl.Scenario, t: np.ndarray) -> np.ndarray:
+    return reference_at(SETPOINT, np.tile(sc.reference_params, (len(t), 1)), t)
+
+
+@pytest.mark.parametrize("v, a", [(1.5, 4.0), (20.0, 0.8)], ids=["speed", "acceleration"])
+def test_the_reference_is_the_quintic_with_the_limited_duration(v, a) -> None:
+    sc = _scenario(v, a)
+    T = _duration(float(np.linalg.norm(TARGET - START)), v, a)
+    t = np.linspace(0.0, T + 1.0, 997)
+    r = _ref(sc, t)
+    pos, vel, acc = _quintic(t, START, TARGET, T)
+    np.testing.assert_allclose(r[:, L.R_POS0:L.R_POS0 + 3], pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r[:, L.R_VEL0:L.R_VEL0 + 3], vel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r[:, L.R_ACC0:L.R_ACC0 + 3], acc, rtol=0, atol=1e-12)
+    # the attitude steps (no room for its own segment) and its derivatives stay zero
+    np.testing.assert_array_equal(r[:, L.R_ATT0:L.R_ATT0 + 3], np.tile([0, 0, 0.2], (997, 1)))
+    np.testing.assert_array_equal(r[:, L.R_ATT_RATE0:], 0.0)
+
+
+@pytest.mark.parametrize("v, a, binding", [(1.5, 4.0, "speed"), (20.0, 0.8, "acceleration")])
+def test_the_binding_limit_is_met_and_the_other_kept(v, a, binding) -> None:
+    sc = _scenario(v, a)
+    T = sc.reference_params[L.RP_OWN0 + 3]
+    t = np.linspace(0.0, T, 400_001)           # holds T/2, where the speed peaks
+    r = _ref(sc, t)
+    speed = np.linalg.norm(r[:, L.R_VEL0:L.R_VEL0 + 3], axis=1).max()
+    accel = np.linalg.norm(r[:, L.R_ACC0:L.R_ACC0 + 3], axis=1).max()
+    if binding == "speed":
+        assert abs(speed - v) <= 1e-9 * v and accel < a
+    else:
+        assert abs(accel - a) <= 1e-9 * a and speed < v
+
+
+def test_the_segment_joins_the_start_and_the_setpoint_continuously() -> None:
+    sc = _scenario(2.0, 3.0)
+    T = sc.reference_params[L.RP_OWN0 + 3]
+    eps = 1e-6
+    r = _ref(sc, np.array([0.0, eps, T - eps, T, T + eps]))
+    p, v, a = (r[:, k:k + 3] for k in (L.R_POS0, L.R_VEL0, L.R_ACC0))
+    np.testing.assert_allclose(p[0], START, atol=1e-14)
+    np.testing.assert_array_equal(v[0], 0.0)
+    np.testing.assert_array_equal(a[0], 0.0)
+    np.testing.assert_array_equal(p[3:], np.tile(TARGET, (2, 1)))   # held after T
+    np.testing.assert_array_equal(v[3:], 0.0)
+    for k in (1, 2):   # within eps of a join: position to ~eps^3, speed ~eps^2, accel ~eps
+        end = START if k == 1 else TARGET
+        assert np.abs(p[k] - end).max() < 1e-13       # D (eps/T)^3 is below rounding
+        assert np.abs(v[k]).max() < 1e-10 and np.abs(a[k]).max() < 1e-4
+
+
+def test_without_shaping_every_builtin_reference_vector_is_the_step() -> None:
+    # the vector the kernels read is the pose, t_start and the kind's own slots, zero for
+    # a setpoint's shaping: its motion then returns at once and the flight is unchanged
+    for name in rl.builtin_names():
+        sc = rl.load_scenario(name)
+        Rp = sc.reference_params
+        spec = sc.reference_spec
+        own = np.zeros(L.NRP)
+        spec.pack_own(sc.reference, own)
+        np.testing.assert_array_equal(Rp[:L.RP_OWN0], np.concatenate(
+            [sc.reference.position, sc.reference.attitude, [sc.reference.t_start]]))
+        np.testing.assert_array_equal(Rp[L.RP_OWN0:], own[L.RP_OWN0:], err_msg=name)
+        if sc.reference_kind == "setpoint":
+            assert sc.reference.shaping is None
+            np.testing.assert_array_equal(Rp[L.RP_OWN0:], 0.0)
+
+
+def test_an_unshaped_setpoint_flies_the_step_and_a_shaped_one_its_segment() -> None:
+    sc = rl.load_scenario("tilt-stabilize")
+    res = rl.simulate(sc, duration=0.2)
+    pose = np.concatenate([sc.reference.position, np.zeros(6), sc.reference.attitude,
+                           np.zeros(6)])
+    np.testing.assert_array_equal(res.r, np.tile(pose, (len(res.t), 1)))
+    shaped = rl.simulate(_scenario(2.0, 3.0, duration=0.2))
+    T = shaped.scenario.reference_params[L.RP_OWN0 + 3]
+    pos, vel, _ = _quintic(shaped.t, START, TARGET, T)
+    np.testing.assert_allclose(shaped.position_ref, pos, atol=1e-12)
+    np.testing.assert_allclose(shaped.velocity_ref, vel, atol=1e-12)
+
+
+@pytest.mark.parametrize("name, target", [("tilt-stabilize", (20.0, 10.0, -15.0)),
+                                          ("smc-waypoint", (20.0, 10.0, -15.0))])
+def test_shaping_a_large_step_saturates_the_rotors_less(name, target) -> None:
+    sc = rl.load_scenario(name)
+    peak, saturated = [], []
+    for shaping in (None, rl.MinJerk(speed_max=6.0, acceleration_max=2.0)):
+        ref = dataclasses.replace(sc.reference, position=target, shaping=shaping)
+        res = rl.simulate(sc, reference=ref, duration=10.0)
+        n = res.rotor_speed_cmd.max(axis=1)
+        peak.append(n.max())
+        saturated.append(np.mean(n >= sc.vehicle.rotor_speed_max))
+        if shaping is not None:
+            assert res.ok
+    assert peak[0] == sc.vehicle.rotor_speed_max        # the step saturates a rotor
+    assert peak[1] < peak[0] and saturated[1] < saturated[0]
+
+
+def test_random_targets_and_batch_starts_keep_the_segment_from_each_start() -> None:
+    sc = _scenario(2.0, 3.0, duration=0.1)
+    R = rl.random_targets(sc, 4, np.random.default_rng(1), position_spread=2.0)
+    starts = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, -1.0], [-2.0, 0.5, 0.0], START])
+    for Rp in R:                                  # each moved target, from the start
+        r0 = reference_at(SETPOINT, Rp[None], np.array([0.0]))[0]
+        np.testing.assert_allclose(r0[L.R_POS0:L.R_POS0 + 3], START, atol=1e-14)
+    X0 = np.stack([rl.Initial(position=tuple(p)).state(sc.vehicle) for p in starts])
+    b = rl.simulate_batch(sc, x0=X0, record="full")
+    np.testing.assert_allclose(b.r[:, 0, L.R_POS0:L.R_POS0 + 3], starts, atol=1e-14)
+
+
+# ----------------------------------------------------------------------------- input
+
+def _file(tmp_path: Path, shaping: str, extra: str = "") -> str:
+    f = tmp_path / "s.toml"
+    f.write_text('base = "tilt-stabilize"\nname = "s"\n[reference]\ntype = "setpoint"\n'
+                 f'position = [3.0, 2.0, -4.0]\n{extra}[reference.shaping]\n{shaping}\n')
+    return str(f)
+
+
+def test_a_file_with_shaping_loads_and_its_scenario_toml_flies_it_again(tmp_path,
+                                                                        capsys) -> None:
+    f = _file(tmp_path, 'type = "min_jerk"\nspeed_max = 2.5\nacceleration_max = 1.5')
+    sc = rl.load_scenario(f)
+    assert sc.reference.shaping == rl.MinJerk(speed_max=2.5, acceleration_max=1.5)
+    text = scn.to_toml(scn.resolved_tables(sc))
+    again = tmp_path / "again.toml"
+    again.write_text(text)
+    assert rl.load_scenario(str(again)).reference == sc.reference
+    rc, out, err = call(capsys, "keys")
+    assert rc == 0 and "`shaping.speed_max`" in out and "`shaping.acceleration_max`" in out
+
+
+@pytest.mark.parametrize("shaping, key, problem", [
+    ('type = "min_jerk"\nspeed_max = 0.0\nacceleration_max = 1.0', "shaping.speed_max",
+     "positive"),
+    ('type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = -2.0',
+     "shaping.acceleration_max", "positive"),
+    ('type = "min_jerk"\nspeed_max = inf\nacceleration_max = 1.0', "shaping.speed_max",
+     "finite"),
+    ('type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = nan', "shaping.acceleration_max",
+     "finite"),
+    ('type = "min_jerk"\nspeed_max = 1.0', "shaping.acceleration_max", "missing"),
+    ('type = "second_order"\nspeed_max = 1.0\nacceleration_max = 1.0', "shaping.type",
+     "min_jerk"),
+    ('type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = 1.0\njerk_max = 3.0',
+     "shaping.jerk_max", "unknown key"),
+])
+def test_bad_shaping_is_one_line_from_a_file_and_from_the_command(tmp_path, capsys, shaping,
+                                                                  key, problem) -> None:
+    f = _file(tmp_path, shaping)
+    with pytest.raises(rl.ConfigError) as e:
+        rl.load_scenario(f)
+    assert f"reference.{key}" in str(e.value) and problem in str(e.value)
+    rc, out, err = call(capsys, "run", f, "--no-plots", "--out", str(tmp_path / "o"))
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and f"reference.{key}" in err
+
+
+def test_shaping_with_t_start_and_bad_python_values_are_refused(tmp_path, capsys) -> None:
+    f = _file(tmp_path, 'type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = 1.0',
+              extra="t_start = 1.0\n")
+    with pytest.raises(rl.ConfigError, match="reference.t_start: must be 0 with shaping"):
+        rl.load_scenario(f)
+    with pytest.raises(rl.ConfigError, match="MinJerk: speed_max: must be positive"):
+        rl.MinJerk(speed_max=-1.0, acceleration_max=1.0)
+    with pytest.raises(rl.ConfigError, match="MinJerk: acceleration_max: must be finite"):
+        rl.MinJerk(speed_max=1.0, acceleration_max=math.inf)
+    with pytest.raises(rl.ConfigError, match="Setpoint: shaping: must be a MinJerk"):
+        rl.Setpoint(shaping={"speed_max": 1.0})
+    rc, out, err = call(capsys, "run", "tilt-stabilize", "--no-plots", "--out",
+                        str(tmp_path / "o"), "--set", "reference.shaping.speed_max=0")
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "shaping" in err

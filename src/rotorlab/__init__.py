@@ -35,6 +35,7 @@ from .sim.external import Actuators, Observation, Wrench
 from .sim.results import SimResult, Status
 from .studies import Comparison, StudyResult, compare, montecarlo, sweep
 from .sim.simulate import simulate
+from .control.wrench_set import WrenchSet, WrenchSlice, wrench_set
 
 __version__ = "0.1.0"
 
@@ -49,7 +50,7 @@ __all__ = [
     "load_preset", "load_scenario", "lqr_gain", "montecarlo", "pack", "pack_disturbances", "paper1_mixer",
     "perturbed_params", "random_targets", "register_controller", "register_disturbance",
     "register_reference", "report", "simulate", "simulate_batch", "sweep", "tilt_effectiveness",
-    "trim", "wrench_matrix",
+    "trim", "wrench_matrix", "wrench_set", "WrenchSet", "WrenchSlice",
 ]
 
 # the Gymnasium environments (rotorlab.envs), registered when gymnasium is imported

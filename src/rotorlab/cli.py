@@ -203,6 +203,20 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
     with _checking_input():
         sc = load_scenario(args.scenario, args.set or [])
+        if args.wrench_set and args.json:
+            raise ConfigError("rotorlab design", "--json", "give --json or --wrench-set, "
+                              "not both (--wrench-set writes its data to wrench_set.json)")
+        if args.out is not None and not args.wrench_set:
+            raise ConfigError("rotorlab design", "--out", "applies to --wrench-set only")
+    if args.wrench_set:
+        from .control.wrench_set import wrench_set
+
+        ws = wrench_set(sc.vehicle)
+        out = args.out if args.out is not None else default_out(f"{sc.name}-wrench-set")
+        with _held_warnings():
+            for path in ws.write(out):
+                print(path)
+        return EXIT_OK
     rep = design_report(sc)
     if args.json:
         print(json.dumps(rep, indent=2))
@@ -571,6 +585,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", metavar="NAME_OR_PATH")
     s.add_argument("--set", action="append", metavar="KEY=VALUE")
     s.add_argument("--json", action="store_true", help="one JSON object")
+    s.add_argument("--wrench-set", action="store_true",
+                   help="draw 2-D slices of the vehicle's attainable force set (moment 0) "
+                        "and moment set (hover force) at level hover: PNGs and "
+                        "wrench_set.json in --out")
+    s.add_argument("--out", metavar="DIR",
+                   help="with --wrench-set: output folder (default out/NAME-wrench-set)")
     s.set_defaults(func=_cmd_design)
     for name, help_ in (("trim", "the rotor speeds and tilts that hold a vehicle at a pose"),
                         ("linearize", "a scenario's plant or closed loop, linearised")):

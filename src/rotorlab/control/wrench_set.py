@@ -1,6 +1,6 @@
 """The attainable wrench set: 2-D slices of the body wrenches (N, N m, FRD) the actuators
 can produce, computed from the actuator limits and the exact wrench map
-(``rotorlab wrench_set``, ``rotorlab design NAME --wrench-set``).
+(``rl.wrench_set``, ``rotorlab design NAME --wrench-set``).
 
 The actuators are the rotor speeds ``n_i`` in ``[0, rotor_speed_max]`` and, on a
 tilt-rotor, the tilts ``alpha_i`` in ``[-tilt_max, tilt_max]``. In the variables
@@ -63,8 +63,9 @@ class WrenchSlice:
         held: the full wrench whose other four components the slice holds (the hover
             wrench: N, N m, body FRD).
         boundary: ``(K, 2)`` points on the slice's boundary in counter-clockwise order
-            (N or N m): the polygon's vertices (conventional), the support points of
-            ``K`` directions (tilt-rotor); ``K`` is 2 for a segment, 1 for a point.
+            (N or N m): the polygon's vertices (conventional), the distinct support
+            points of ``directions`` directions, evenly spaced from the first axis
+            (tilt-rotor); ``K`` is 2 for a segment, 1 for a point.
         rotor_speed: ``(K, 4)`` rotor speeds that produce each boundary point, rad/s.
         tilt: ``(K, 4)`` tilts that produce each boundary point, rad.
         normals: ``(K, 6)`` for each boundary point ``b`` a wrench direction ``c`` (1/N,

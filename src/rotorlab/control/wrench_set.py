@@ -146,6 +146,16 @@ def _actuators(x: np.ndarray, nmax: float, tilt_max: float) -> tuple[np.ndarray,
     return n, np.clip(alpha, -tilt_max, tilt_max)
 
 
+def _distinct(u: np.ndarray) -> list[int]:
+    """Indices of the rows of ``u`` (scaled points) not within 1e-9 of an earlier kept
+    one, in order."""
+    keep = [0]
+    for i in range(1, len(u)):
+        if np.min(np.abs(u[keep] - u[i]).max(axis=1)) > 1e-9:
+            keep.append(i)
+    return keep
+
+
 def _hull(points: np.ndarray, xs: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray,
                                                                           np.ndarray]:
     """The convex hull of 2-D ``points`` (counter-clockwise) and the ``xs`` rows of its
@@ -153,10 +163,7 @@ def _hull(points: np.ndarray, xs: np.ndarray, scale: np.ndarray) -> tuple[np.nda
     from scipy.spatial import ConvexHull, QhullError
 
     u = points / scale
-    keep = [0]
-    for i in range(1, len(u)):
-        if np.min(np.abs(u[keep] - u[i]).max(axis=1)) > 1e-9:
-            keep.append(i)
+    keep = _distinct(u)
     u, points, xs = u[keep], points[keep], xs[keep]
     if len(u) >= 3:
         c = u - u.mean(axis=0)
@@ -284,13 +291,7 @@ def _convex_slice(A: np.ndarray, free: list[int], held: np.ndarray, tilt_max: fl
         normals.append(cs / scale)
     pts_a = np.array(pts)
     # on a straight edge's corner several directions give one point: keep it once
-    u = pts_a / scale[free]
-    keep = [0]
-    for i in range(1, len(u)):
-        if np.abs(u[i] - u[keep[-1]]).max() > 1e-9:
-            keep.append(i)
-    while len(keep) > 1 and np.abs(u[keep[-1]] - u[0]).max() <= 1e-9:
-        keep.pop()
+    keep = _distinct(pts_a / scale[free])
     return pts_a[keep], np.array(xs)[keep], np.array(normals)[keep]
 
 

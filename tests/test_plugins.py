@@ -164,15 +164,16 @@ REF_NAMES = rl.REFERENCES.names()
 
 @pytest.mark.parametrize("name", REF_NAMES)
 def test_reference_flies_bit_identical_alone_and_in_a_batch(name):
-    ref = instances("reference", name)[-1]
-    alone, batch = _alone_and_batch(ref)
-    for b, res in enumerate(alone):
-        _assert_same(res, batch, b)
-    assert np.any(alone[0].x != alone[1].x)                 # three different flights
-    if rl.REFERENCES.get(name).tracks or name in ("attitude_square", "setpoint"):
-        # the reference moves during the run (the last setpoint is shaped, from each
-        # vehicle's own start), and the recording shows it
-        assert np.any(alone[0].r[-1] != alone[0].r[0])
+    for ref in INSTANCES["reference"][name]:
+        alone, batch = _alone_and_batch(ref)
+        for b, res in enumerate(alone):
+            _assert_same(res, batch, b)
+        assert np.any(alone[0].x != alone[1].x)                 # three different flights
+        if (rl.REFERENCES.get(name).tracks or name == "attitude_square"
+                or getattr(ref, "shaping", None) is not None):
+            # the reference moves during the run (a shaped setpoint from each vehicle's
+            # own start), and the recording shows it
+            assert np.any(alone[0].r[-1] != alone[0].r[0])
 
 
 DIST_NAMES = rl.DISTURBANCES.names()

@@ -76,7 +76,7 @@ def test_cli_writes_the_table_and_the_overlays(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, key", [
-    (["--controllers", "smc,pid"], "unknown controller 'pid' (known: "),
+    (["--controllers", "smc,nope"], "unknown controller 'nope' (known: "),
     (["--controllers", "smc,smc"], "given twice"),
     (["--controllers", "smc", "--vary", "mass=normal:rel:0.1"], "--montecarlo N"),
     (["--controllers", "smc", "--montecarlo", "8", "--vary", "mass=normal:rel:-1"],
@@ -93,5 +93,5 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, key):
 
 def test_python_api_raises_the_same_error():
     with pytest.raises(ConfigError) as e:
-        compare(SC, "smc,pid")
+        compare(SC, "smc,nope")
     assert "known: " in e.value.problem

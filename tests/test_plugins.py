@@ -47,6 +47,13 @@ INSTANCES: dict[str, dict[str, list[Any]]] = {
         "smc": [rl.SMCConfig(),
                 rl.SMCConfig(mode="position", attitude=rl.SMCGains(6.0, 0.5, 2.5),
                              boundary_layer=0.05, max_tilt=math.radians(25.0))],
+        "pid": [rl.PIDConfig(),
+                rl.PIDConfig(kp_position=(1.2, 0.8), ki_rate=(0.0, 0.0, 0.0),
+                             max_tilt=math.radians(20.0), thrust_range=(0.1, 0.8),
+                             anti_windup=False)],
+        "se3": [rl.SE3Config(),
+                rl.SE3Config(mode="attitude", k_x=9.0, k_omega=20.0,
+                             thrust_range=(0.2, 0.95))],
         "open_loop": [rl.OpenLoop(),
                       rl.OpenLoop(rotor_speed=(330.0, 331.5, 330.0, 329.0),
                                   tilt=(math.radians(5.0), 0.0, math.radians(-7.5), 0.0))],
@@ -200,9 +207,9 @@ ACCEPTS = [(s.name, kind) for s in rl.CONTROLLERS for kind in s.vehicles]
 
 
 def test_lqr_and_lqi_fly_both_vehicles():
-    # every built-in controller flies both kinds now, so REFUSALS is empty and the two
-    # refusal tests below collect nothing; tests/test_extending.py checks the same refusal
-    # with a plug-in that flies only the tilt-rotor (pd_hover)
+    # se3 flies only the conventional quadrotor: the refusal tests below cover it (and
+    # tests/test_extending.py the same refusal with a plug-in that flies only the
+    # tilt-rotor, pd_hover)
     for name in ("lqr", "lqi"):
         assert {(name, k) for k in VEHICLE_KINDS} <= set(ACCEPTS)
     assert rl.load_preset("paper1").tilt_max == 0.0

@@ -18,6 +18,8 @@ from .control.external import External
 from .control.lqi import LQIConfig
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
 from .control.open_loop import OpenLoop
+from .control.pid import PIDConfig
+from .control.se3 import SE3Config
 from .control.smc import SMCConfig, SMCGains
 from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, ScheduledWrench,
                            pack_disturbances, register_disturbance)
@@ -42,7 +44,7 @@ __all__ = [
     "Actuators", "Aero", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
     "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
     "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
-    "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
+    "Observation", "OpenLoop", "OperatingPoint", "Output", "PIDConfig", "SE3Config", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
     "SimResult", "Status", "StudyResult", "VehicleParams", "Wrench", "animate", "builtin_names",
     "closed_loop_poles", "compare", "Comparison", "conventional_mixer", "linearize", "linearize_closed_loop",

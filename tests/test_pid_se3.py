@@ -32,6 +32,7 @@ from rotorlab.frames import euler_to_quat
 from cli_call import call
 from test_bad_input import assert_one_line
 from test_linear import mismatch
+from test_lqr_lqi import test_bad_conventional_config_exits_2_with_one_line as bad_run_exits_2
 
 P1 = rl.load_preset("paper1")        # conventional
 P2 = rl.load_preset("paper2")        # tilt-rotor
@@ -404,11 +405,8 @@ def test_se3_with_the_papers_gains_flips_on_the_waypoint_step():
     ("se3-waypoint", "controller.k_nope=1", "k_nope"),
 ])
 def test_bad_settings_exit_2_with_one_line(capsys, tmp_path, name, setting, key):
-    rc, _, err = call(capsys, "run", name, "--set", setting, "--duration", "0.1",
-                      "--out", str(tmp_path / "out"), "--no-plots")
-    assert rc == 2
-    assert_one_line(err, key)
-    assert not (tmp_path / "out").exists()
+    # the LQI's check: exit 2, one line naming the key, no output folder
+    bad_run_exits_2(capsys, tmp_path, name, setting, key)
 
 
 @pytest.mark.parametrize("kw, key", [(dict(kp_position=(-1.0, 1.0)), "kp_position"),
@@ -458,3 +456,83 @@ def test_compare_flies_the_new_controllers_and_skips_se3_on_the_tilt_rotor():
     assert "conventional" in tilt.skipped["se3"] and "tilt_rotor" in tilt.skipped["se3"]
     # pid and se3 fly with their built-in scenarios' settings
     assert tilt.runs["pid"].ok and conv.runs["se3"].ok and conv.runs["pid"].ok
+
+
+@pytest.mark.parametrize("name, kinds", [("pid", ("tilt", "conventional")),
+                                         ("se3", ("conventional",))])
+def test_bench_controller_reports_the_new_controllers(capsys, monkeypatch, name, kinds):
+    from rotorlab import bench
+
+    monkeypatch.setattr(bench, "BATCHES", (64,))
+    monkeypatch.setattr(bench, "STEPS", {True: {64: (20, 3)}, False: {64: (20, 3)}})
+    rc, out, err = call(capsys, "bench", "--controller", name, "--quick", "--json")
+    assert rc == 0, err
+    res = json.loads(out)
+    assert res["controller"] == name
+    assert [k for k in ("tilt", "conventional") if k in res] == list(kinds)
+    for kind in kinds:
+        r = res[kind]
+        assert r["ok"] == 64
+        assert r["ratio_to_numpy"] == pytest.approx(
+            r["batch_vehicle_steps_per_s"] / r["numpy_batch_vehicle_steps_per_s"])
+
+
+# ------------------------------------------------------------------ the numpy baseline
+
+def _random_state(rng: np.random.Generator, sc: rl.Scenario,
+                  tilt: float) -> tuple[np.ndarray, np.ndarray]:
+    """A state off its reference (positions within 3 m, speeds 2 m/s, Euler angles within
+    ``tilt`` rad, rates 1.5 rad/s) and a setpoint reference with a yaw."""
+    x = sc.x0.copy()
+    x[L.PX:L.PX + 3] = rng.uniform(-3.0, 3.0, 3)
+    x[L.VX:L.VX + 3] = rng.uniform(-2.0, 2.0, 3)
+    x[L.QW:L.QZ + 1] = euler_to_quat(*rng.uniform(-tilt, tilt, 3))
+    x[L.WX:L.WX + 3] = rng.uniform(-1.5, 1.5, 3)
+    r = np.zeros(L.NR)
+    r[L.R_POS0:L.R_POS0 + 3] = rng.uniform(-3.0, 3.0, 3)
+    r[L.R_ATT0:L.R_ATT0 + 3] = rng.uniform(-0.3, 0.3, 3)
+    r[L.R_ATT0 + 2] = rng.uniform(-3.0, 3.0)
+    return x, r
+
+
+@pytest.mark.parametrize("v", [P1, P2], ids=["conventional", "tilt"])
+def test_numpy_baseline_pid_is_the_compiled_law(v):
+    """``rotorlab bench --controller pid`` times the numpy baseline's PID against the
+    compiled one: the two are the same law (command and state update) at random states."""
+    from rotorlab.bench import numpy_baseline as nb
+
+    rng = np.random.default_rng(5)
+    config = rl.PIDConfig(thrust_range=(0.1, 0.6))
+    sc = rl.Scenario(vehicle=v, controller=config, reference=rl.Setpoint(), control_rate=500.0)
+    C = sc.controller_vector()
+    params = nb.pid_setup(sc.params, config, 1.0 / 500.0)
+    for _ in range(6):
+        x, r = _random_state(rng, sc, 0.5)
+        s0 = rng.uniform(-0.5, 0.5, L.NCS)
+        s0[12:] = 0.0
+        s, u, aux = s0.copy(), np.empty(L.NU), np.empty(L.NAUX)
+        pid.pid_control(x, r, sc.params, C, s, u, aux)
+        S = s0[None, :12].copy()
+        pl = nb.Plant(sc.params, 1)
+        U, flags = nb._pid(x[None], r[None], pl, pl, params, S)
+        np.testing.assert_allclose(U[0], u, rtol=1e-9, atol=1e-9)
+        assert int(flags[0]) == int(aux[7])
+        np.testing.assert_allclose(S[0], s[:12], rtol=1e-9, atol=1e-12)
+
+
+def test_numpy_baseline_se3_is_the_compiled_law():
+    from rotorlab.bench import numpy_baseline as nb
+
+    rng = np.random.default_rng(6)
+    config = rl.SE3Config()
+    sc = rl.Scenario(vehicle=P1, controller=config, reference=rl.Setpoint())
+    C = sc.controller_vector()
+    kw = nb.se3_setup(sc.params, config)
+    pl = nb.Plant(sc.params, 1)
+    for _ in range(6):
+        x, r = _random_state(rng, sc, 2.0)
+        u, aux = np.empty(L.NU), np.empty(L.NAUX)
+        se3.se3_control(x, r, sc.params, C, u, aux)
+        U, flags = nb._se3(x[None], r[None], pl, pl, kw["gains"], kw["thrust"], kw["M_inv"])
+        np.testing.assert_allclose(U[0], u, rtol=1e-9, atol=1e-9)
+        assert int(flags[0]) == int(aux[7])

@@ -86,6 +86,36 @@ def _numpy_rate(kind: str, sc: Any, base: ModuleType, rng: np.random.Generator, 
     return b * n / _best(run, 2)
 
 
+def _numpy_own_rate(sc: Any, base: ModuleType, rng: np.random.Generator, b: int,
+                    n: int) -> float:
+    """Vehicle-steps/s of the numpy baseline's own version of scenario ``sc``'s controller
+    (``NUMPY_OWN``: the PID or the SE(3) controller) on its vehicle, random targets."""
+    from ..sim.batch import random_targets
+
+    P = sc.params
+    X0 = np.tile(sc.x0, (b, 1))
+    R = random_targets(sc, b, rng)
+    if sc.controller_kind == "pid":
+        C = base.pid_setup(P, sc.controller, 1.0 / sc.control_rate)
+
+        def run() -> None:
+            base.simulate_pid(X0, P, C, R[:, 0:3], R[:, 3:6], sc.dt, n)
+    else:
+        kw = base.se3_setup(P, sc.controller)
+
+        def run() -> None:
+            base.simulate_conventional_se3(X0, P, pos_ref=R[:, 0:3], att_ref=R[:, 3:6],
+                                           dt=sc.dt, n_steps=n, **kw)
+    return b * n / _best(run, 2)
+
+
+NUMPY_OWN = {"pid": "the same cascaded PID in numpy (numpy_baseline.simulate_pid)",
+             "se3": "the same SE(3) controller in numpy "
+                    "(numpy_baseline.simulate_conventional_se3)"}
+"""Controllers the numpy baseline has its own version of (the others are measured against
+the baseline's paper controller of the vehicle, ``BASELINES``)."""
+
+
 def _workload(kind: str, quick: bool, base: ModuleType) -> dict[str, Any]:
     from ..scenarios.scenario import load_scenario
     from ..sim.batch import prepare_batch
@@ -332,9 +362,9 @@ def bench(quick: bool = False) -> dict[str, Any]:
 
 def _controller_scenario(name: str, kind: str) -> Any:
     """A scenario flying controller ``name`` on vehicle ``kind``: the bench's own scenario
-    of that vehicle if it uses the controller, else the first built-in one that does
-    (without its disturbances, which the paper controller's workload does not have), else
-    the bench's scenario with the controller's default config."""
+    of that vehicle if it uses the controller, else the first built-in one that does from a
+    level start (without its disturbances, which the paper controller's workload does not
+    have), else the bench's scenario with the controller's default config."""
     import dataclasses
 
     from ..control.base import CONTROLLERS, vehicle_kind
@@ -344,7 +374,8 @@ def _controller_scenario(name: str, kind: str) -> Any:
     kind_name = "tilt_rotor" if kind == "tilt" else kind
     for n in [VEHICLES[kind]] + builtin_names():
         s = load_scenario(n)
-        if s.controller_kind == name and vehicle_kind(s.vehicle) == kind_name:
+        if (s.controller_kind == name and vehicle_kind(s.vehicle) == kind_name
+                and not any(s.initial.attitude)):
             return s if not s.disturbances else dataclasses.replace(
                 s, name=f"{s.name} without disturbances", disturbances=())
     return dataclasses.replace(sc, name=f"{sc.name} with {name} defaults",
@@ -365,10 +396,11 @@ def benched_controller(name: str) -> Any:
 
 def controller_bench(name: str, quick: bool = False) -> dict[str, Any]:
     """The 10,000-vehicle batch rate (vehicle-steps/s, random targets, all cores) of
-    controller ``name`` on each vehicle it flies, beside the numpy baseline's loop of that
-    vehicle (``BASELINES``: paper 2's LQR or paper 1's SMC, not this controller unless it
-    is that one) and the compiled paper controller of the bench's own scenario, measured
-    in the same run. ``ConfigError`` for an unknown controller or one outside the kernel."""
+    controller ``name`` on each vehicle it flies, beside the numpy baseline's own version
+    of the controller where it has one (``NUMPY_OWN``: the PID, the SE(3) controller), else
+    its loop of that vehicle (``BASELINES``: paper 2's LQR or paper 1's SMC, named in the
+    output), and the compiled paper controller of the bench's own scenario, measured in the
+    same run. ``ConfigError`` for an unknown controller or one outside the kernel."""
     from ..scenarios.scenario import load_scenario
 
     spec = benched_controller(name)
@@ -385,9 +417,12 @@ def controller_bench(name: str, quick: bool = False) -> dict[str, Any]:
         paper = load_scenario(VEHICLES[kind])
         rate, ok = _rotorlab_rate(sc, rng, b, n)
         paper_rate, _ = _rotorlab_rate(paper, rng, b, n)
-        numpy = _numpy_rate(kind, paper, base, rng, b, nn)
+        if name in NUMPY_OWN and sc.controller_kind == name:
+            numpy, baseline = _numpy_own_rate(sc, base, rng, b, nn), NUMPY_OWN[name]
+        else:
+            numpy, baseline = _numpy_rate(kind, paper, base, rng, b, nn), BASELINES[kind]
         out[kind] = {"scenario": sc.name, "batch_vehicle_steps_per_s": rate, "ok": ok,
-                     "numpy_baseline": BASELINES[kind],
+                     "numpy_baseline": baseline,
                      "numpy_batch_vehicle_steps_per_s": numpy, "ratio_to_numpy": rate / numpy,
                      "paper_controller": f"{paper.controller_kind} ({paper.name})",
                      "paper_batch_vehicle_steps_per_s": paper_rate,

@@ -3,10 +3,10 @@
 Written the way a competent numpy user would write it: every function works on a batch of
 vehicles at once (arrays of shape ``(B, ...)``, broadcasting, ``einsum`` and small matrix
 products, no Python loop over vehicles); the only Python loop is the one over time steps.
-Nothing here calls rotorlab's compiled kernels. rotorlab is imported only by the two
+Nothing here calls rotorlab's compiled kernels. rotorlab is imported only by the
 ``*_setup`` helpers, to get the gain matrices and allocation inverses (LQR gains,
-``allocation_pinv``, ``mixer_inverse``), and by the ``__main__`` benchmark to load the
-presets.
+``allocation_pinv``, ``mixer_inverse``, the PID's and SE(3) controller's gains), and by the
+``__main__`` benchmark to load the presets.
 
 Ordinary care for speed, nothing exotic: parameters are unpacked once per run; per-rotor
 quantities are contiguous ``(B, 4)`` arrays (one column per rotor) rather than ``(B, 4, 3)``
@@ -20,8 +20,9 @@ stands alone; ``tests/test_numpy_baseline.py`` checks that they agree). Same equ
 simplified small-angle variant; ideal, first-order and DC-motor rotors; ideal, first-order
 and second-order servos; rigid-body coupling, gyroscopic torque and servo reaction switchable
 by the packed model options), classical RK4 with quaternion renormalisation, the LQR +
-pseudo-inverse allocation controller of ``control.lqr`` and the backstepping SMC of
-``control.smc`` (attitude and position mode).
+pseudo-inverse allocation controller of ``control.lqr``, the backstepping SMC of
+``control.smc`` (attitude and position mode), the cascaded PID of ``control.pid`` (both
+vehicles) and the geometric controller of ``control.se3`` (position mode).
 
 Rotor ``i`` sits at ``O_i = Rz(a_i) [l, 0, 0]``; its frame is ``B_R_Ri = Rz(a_i) Rx(alpha_i)``;
 thrust ``B_R_Ri [0, 0, -k_f n_i^2]``, drag torque ``B_R_Ri [0, 0, s_i k_m n_i^2]``; servo
@@ -654,6 +655,157 @@ def mix_conventional(wrench: np.ndarray, M_inv: np.ndarray, dz: Plant
     return U, flags
 
 
+# --------------------------------------------------------------------------- PID
+
+
+@dataclass(frozen=True)
+class PIDParams:
+    """The cascaded PID of ``rotorlab.control.pid`` as arrays (``pid_setup``): gains per
+    world axis ``(3,)`` (x, y, z: the horizontal pair repeated) or per body axis ``(3,)``,
+    the limits, the control period ``h`` (s), the allocation (``M_inv`` 4x4 on a
+    conventional vehicle, ``A_pinv`` 8x6 on a tilt-rotor)."""
+
+    conventional: bool
+    alloc: np.ndarray
+    kp_pos: np.ndarray
+    vmax: np.ndarray
+    kp_vel: np.ndarray
+    ki_vel: np.ndarray
+    kd_vel: np.ndarray
+    vel_ilim: np.ndarray
+    tau: np.ndarray
+    tan_tilt: float
+    thrust: np.ndarray
+    kp_att: np.ndarray
+    rate_max: np.ndarray
+    kp_rate: np.ndarray
+    ki_rate: np.ndarray
+    kd_rate: np.ndarray
+    rate_ilim: np.ndarray
+    anti_windup: bool
+    h: float
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    aw, av, bw, bv = a[:, 0], a[:, 1:], b[:, 0], b[:, 1:]
+    return np.concatenate(((aw * bw - np.einsum("bi,bi->b", av, bv))[:, None],
+                           aw[:, None] * bv + bw[:, None] * av + np.cross(av, bv)), axis=1)
+
+
+def _pid(X, R, pl, dz, C, S):
+    """``S`` ``(B, 12)``: the controller state (velocity and rate integral terms, the two
+    derivative filters), updated in place after the command, as the compiled law does."""
+    m, g = dz.m, dz.g
+    pos, v, w = X[:, POS], X[:, VEL], X[:, OMEGA]
+    vsp = R[:, R_VEL] + C.kp_pos * (R[:, R_POS] - pos)
+    vh = np.hypot(vsp[:, 0], vsp[:, 1])
+    vsp[:, :2] *= np.where(vh > C.vmax[0], C.vmax[0] / np.where(vh > 0, vh, 1.0), 1.0)[:, None]
+    vsp[:, 2] = np.clip(vsp[:, 2], -C.vmax[1], C.vmax[1])
+    ev = vsp - v
+    a = R[:, R_ACC] + C.kp_vel * ev + S[:, 0:3] - C.kd_vel * (v - S[:, 6:9]) / C.tau[0]
+    F = m[:, None] * a
+    F[:, 2] -= m * g
+    tmin, tmax = C.thrust
+    fzc = np.clip(F[:, 2], -tmax, -tmin)
+    hmax = np.minimum(-fzc * C.tan_tilt, np.sqrt(np.maximum(tmax * tmax - fzc * fzc, 0.0)))
+    fh = np.hypot(F[:, 0], F[:, 1])
+    sat_xy = fh > hmax
+    sc = np.where(sat_xy, hmax / np.where(fh > 0, fh, 1.0), 1.0)
+    Fc = np.stack((F[:, 0] * sc, F[:, 1] * sc, fzc), axis=-1)
+    if C.conventional:      # body z along -F at the reference yaw: q_yaw (x) shortest turn
+        zd = -Fc / np.linalg.norm(Fc, axis=1)[:, None]
+        psi = R[:, R_ATT][:, 2]
+        cp, sp = np.cos(psi), np.sin(psi)
+        hx, hy = cp * zd[:, 0] + sp * zd[:, 1], cp * zd[:, 1] - sp * zd[:, 0]
+        turn = np.stack((1.0 + zd[:, 2], -hy, hx, np.zeros_like(hx)), axis=-1)
+        turn /= np.linalg.norm(turn, axis=1)[:, None]
+        yaw = np.stack((np.cos(0.5 * psi), 0 * psi, 0 * psi, np.sin(0.5 * psi)), axis=-1)
+        qsp = _quat_mul(yaw, turn)
+    else:
+        qsp = np.broadcast_to(euler_to_quat(R[:, R_ATT]), (X.shape[0], 4))
+    q = X[:, QUAT]
+    qe = _quat_mul(q * np.array([1.0, -1.0, -1.0, -1.0]), qsp)
+    k = 2.0 / np.linalg.norm(q, axis=1) * np.where(qe[:, 0] >= 0.0, 1.0, -1.0)
+    wsp = np.clip(C.kp_att * k[:, None] * qe[:, 1:], -C.rate_max, C.rate_max)
+    ew = wsp - w
+    M = dz.inertia * (C.kp_rate * ew + S[:, 3:6] - C.kd_rate * (w - S[:, 9:12]) / C.tau[1])
+    if C.conventional:
+        b3 = quat_to_rotation(q)[:, :, 2]
+        T = np.clip(-np.einsum("bi,bi->b", Fc, b3), tmin, tmax)
+        U, flags = mix_conventional(np.concatenate((T[:, None], M), axis=1), C.alloc, dz)
+    else:
+        fb = np.einsum("bji,bj->bi", quat_to_rotation(q), Fc)          # R^T F
+        U, flags = allocate_tilt(np.concatenate((fb, M), axis=1), C.alloc, dz)
+    aw = C.anti_windup
+    hold = aw & (flags != 0)
+    hold_xy = hold | (aw & sat_xy & (np.einsum("bi,bi->b", ev[:, :2], F[:, :2]) > 0.0))
+    hold_z = hold | (aw & (fzc != F[:, 2]) & ((F[:, 2] - fzc) * ev[:, 2] > 0.0))
+    hv = np.stack((np.where(hold_xy, 0.0, C.h),) * 2 + (np.where(hold_z, 0.0, C.h),), axis=-1)
+    S[:, 0:3] = np.clip(S[:, 0:3] + C.ki_vel * ev * hv, -C.vel_ilim, C.vel_ilim)
+    S[:, 3:6] = np.clip(S[:, 3:6] + C.ki_rate * ew * np.where(hold, 0.0, C.h)[:, None],
+                        -C.rate_ilim, C.rate_ilim)
+    S[:, 6:9] += min(C.h / C.tau[0], 1.0) * (v - S[:, 6:9])
+    S[:, 9:12] += min(C.h / C.tau[1], 1.0) * (w - S[:, 9:12])
+    return U, flags
+
+
+def simulate_pid(X0: np.ndarray, P: np.ndarray, C: PIDParams, pos_ref: np.ndarray,
+                 att_ref: np.ndarray, dt: float = 1e-3, n_steps: int = 1000, *,
+                 flip_cos: float = -2.0, overspeed_fails: bool = False,
+                 design: np.ndarray | None = None) -> SimResult:
+    """Cascaded PID closed loop of a batch (either vehicle, ``C.conventional``), setpoint
+    reference, controller every step, its state zero at the start; the rest as
+    :func:`simulate_tilt_lqr`."""
+    S = np.zeros((np.atleast_2d(X0).shape[0], 12))
+
+    def control(X, R, pl, dz, extra):
+        return _pid(X, np.broadcast_to(R, (X.shape[0], NR)), pl, dz, C, extra[0])
+
+    return _run(X0, P, design, setpoint_reference(pos_ref, att_ref), control, [(S, True)],
+                dt, n_steps, flip_cos, overspeed_fails)
+
+
+# --------------------------------------------------------------------------- SE(3)
+
+
+def _se3(X, R, pl, dz, gains, thrust, M_inv):
+    """Lee, Leok, McClamroch 2010 in position mode (``rotorlab.control.se3``):
+    ``gains = (k_x, k_v, k_R, k_Omega)``, the paper's scalars; ``thrust`` the range (N)."""
+    kx, kv, kR, kW = gains
+    m, g = dz.m[:, None], dz.g
+    A = -kx * (X[:, POS] - R[:, R_POS]) - kv * (X[:, VEL] - R[:, R_VEL]) + m * R[:, R_ACC]
+    A[:, 2] -= dz.m * g
+    Rm = quat_to_rotation(X[:, QUAT])
+    f = np.clip(-np.einsum("bi,bi->b", A, Rm[:, :, 2]), thrust[0], thrust[1])
+    b3d = -A / np.linalg.norm(A, axis=1)[:, None]
+    psi = R[:, R_ATT][:, 2]
+    b1d = np.stack((np.cos(psi), np.sin(psi), np.zeros_like(psi)), axis=-1)
+    b2d = np.cross(b3d, b1d)
+    b2d /= np.linalg.norm(b2d, axis=1)[:, None]
+    Rd = np.stack((np.cross(b2d, b3d), b2d, b3d), axis=-1)
+    E = np.einsum("bki,bkj->bij", Rd, Rm)
+    E = E - E.transpose(0, 2, 1)
+    eR = 0.5 * np.stack((E[:, 2, 1], E[:, 0, 2], E[:, 1, 0]), axis=-1)
+    w = X[:, OMEGA]
+    M = -kR * eR - kW * w + np.cross(w, dz.inertia * w)
+    return mix_conventional(np.concatenate((f[:, None], M), axis=1), M_inv, dz)
+
+
+def simulate_conventional_se3(X0: np.ndarray, P: np.ndarray, M_inv: np.ndarray,
+                              gains: tuple[float, float, float, float],
+                              thrust: tuple[float, float], pos_ref: np.ndarray,
+                              att_ref: np.ndarray, dt: float = 1e-3, n_steps: int = 1000, *,
+                              flip_cos: float = -2.0, overspeed_fails: bool = False,
+                              design: np.ndarray | None = None) -> SimResult:
+    """Geometric-control closed loop of a batch of conventional vehicles (position mode),
+    setpoint reference, controller every step; the rest as :func:`simulate_tilt_lqr`."""
+    def control(X, R, pl, dz, extra):
+        return _se3(X, np.broadcast_to(R, (X.shape[0], NR)), pl, dz, gains, thrust, M_inv)
+
+    return _run(X0, P, design, setpoint_reference(pos_ref, att_ref), control, [], dt,
+                n_steps, flip_cos, overspeed_fails)
+
+
 # --------------------------------------------------------------------------- closed loop
 
 
@@ -849,6 +1001,36 @@ def smc_setup(P: np.ndarray, config: Any = None) -> dict[str, Any]:
     return {"M_inv": mixer_inverse(P), "mode": cfg.mode, "att_gains": g(cfg.attitude),
             "alt_gains": g(cfg.altitude), "xy_gains": g(cfg.xy),
             "boundary_layer": cfg.boundary_layer, "max_tilt": cfg.max_tilt}
+
+
+def pid_setup(P: np.ndarray, config: Any, period: float) -> PIDParams:
+    """:class:`PIDParams` from rotorlab's ``PIDConfig`` for parameters ``P`` and the
+    control period (s)."""
+    from rotorlab.control.allocation import allocation_pinv, mixer_inverse
+    from rotorlab.control.pid import max_thrust
+    c = config
+    xyz = lambda pair: np.array([pair[0], pair[0], pair[1]])  # noqa: E731
+    conventional = not P[P_TILT_MAX] > 0.0
+    big = np.full(3, 1e300)
+    return PIDParams(
+        conventional, mixer_inverse(P) if conventional else allocation_pinv(P),
+        xyz(c.kp_position), np.array(c.velocity_max), xyz(c.kp_velocity),
+        xyz(c.ki_velocity), xyz(c.kd_velocity),
+        xyz(c.velocity_integral_limit) if c.anti_windup else big, np.array(c.derivative_tau),
+        math.tan(c.max_tilt), np.array(c.thrust_range) * max_thrust(P[P_KF], P[P_NMAX]),
+        np.array(c.kp_attitude), np.array(c.rate_max), np.array(c.kp_rate),
+        np.array(c.ki_rate), np.array(c.kd_rate),
+        np.array(c.rate_integral_limit) if c.anti_windup else big, c.anti_windup, period)
+
+
+def se3_setup(P: np.ndarray, config: Any) -> dict[str, Any]:
+    """Keyword arguments of :func:`simulate_conventional_se3` from rotorlab's
+    ``SE3Config`` (position mode) and ``mixer_inverse``."""
+    from rotorlab.control.allocation import mixer_inverse
+    from rotorlab.control.pid import max_thrust
+    gains = config.gains(P[P_MASS], min(P[P_IXX], P[P_IYY], P[P_IZZ]))
+    return {"M_inv": mixer_inverse(P), "gains": gains,
+            "thrust": tuple(np.array(config.thrust_range) * max_thrust(P[P_KF], P[P_NMAX]))}
 
 
 def hover_states(P: np.ndarray, B: int, spread: float = 0.0, seed: int = 0) -> np.ndarray:

@@ -458,6 +458,15 @@ def test_compare_flies_the_new_controllers_and_skips_se3_on_the_tilt_rotor():
     assert tilt.runs["pid"].ok and conv.runs["se3"].ok and conv.runs["pid"].ok
 
 
+def test_compare_from_the_command_line_names_why_se3_is_skipped(capsys, tmp_path):
+    out = tmp_path / "cmp"
+    rc, so, err = call(capsys, "compare", "tilt-stabilize", "--duration", "0.5",
+                       "--controllers", "lqr,pid,se3", "--out", str(out))
+    assert rc == 0, err
+    text = (out / "comparison.md").read_text()
+    assert "| pid | ok |" in text and "skipped se3: flies conventional vehicles" in text
+
+
 @pytest.mark.parametrize("name, kinds", [("pid", ("tilt", "conventional")),
                                          ("se3", ("conventional",))])
 def test_bench_controller_reports_the_new_controllers(capsys, monkeypatch, name, kinds):

@@ -249,7 +249,8 @@ def paper_law(x: np.ndarray, v: np.ndarray, q_wxyz: np.ndarray, Omega: np.ndarra
               xd: np.ndarray, vd: np.ndarray, ad: np.ndarray, psi_d: float, m: float,
               g: float, J: np.ndarray, kx: float, kv: float, kR: float,
               kW: float) -> tuple[float, np.ndarray, float]:
-    """Lee, Leok, McClamroch 2010, eq. 15-19 with Omega_d = 0, in the paper's frames:
+    """Lee, Leok, McClamroch 2010, the law and its desired attitude with Omega_d = 0, in
+    the paper's frames:
     ``e3`` down, ``R`` body to inertial, thrust ``-f R e3``. rotorlab's world NED and body
     FRD are those frames, so the map from rotorlab's vectors to the paper's is the
     identity ``D``; rotorlab's quaternion is scalar first, scipy's scalar last."""

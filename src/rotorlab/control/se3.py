@@ -1,13 +1,13 @@
 """Geometric tracking control on SE(3) of the conventional quadrotor (Lee, Leok, McClamroch
-2010, "Geometric tracking control of a quadrotor UAV on SE(3)", eq. 15-16 with the desired
-attitude of their eq. 17-19 (position mode)).
+2010, "Geometric tracking control of a quadrotor UAV on SE(3)": its thrust and moment laws
+with its desired attitude from the position loop and a heading, position mode).
 
 Frames. The paper takes the inertial ``e3`` pointing down, gravity ``+g e3``, the thrust
 ``-f R e3`` and ``R`` from the body to the inertial frame, body axes ``b1`` forward and
 ``b3`` down: its equations are written in NED / FRD already, and carry over to
 ``docs/conventions.md``'s frames without a change of sign (``R`` is
 ``rotorlab.frames.quat_to_rotation`` of the state's quaternion, ``Omega`` the body rates).
-Only its rotor numbering and its mixer (the paper's eq. 1) are not used: ``f`` and ``M`` go
+Only its rotor numbering and its mixer are not used: ``f`` and ``M`` go
 through this vehicle's own inverse mixer (``allocation.rotor_commands``).
 
 Law (position mode), with ``e_x = x - x_d``, ``e_v = v - v_d`` (world NED):
@@ -39,7 +39,8 @@ poles -1.5 +- 1.3j 1/s), ``k_R' = 250``, ``k_Omega' = 30`` (attitude poles -15 +
 a ``J_min`` axis). Psi < 2 (an attitude error below 180 deg) is the paper's region of
 attraction of the attitude dynamics ("almost global"); with ``R_d`` held (attitude mode,
 a constant reference) ``W = k_R Psi + Omega . J Omega / 2`` cannot grow:
-``dW/dt = -k_Omega |Omega|^2`` (the paper's Proposition 1 with its cross term left out).
+``dW/dt = -k_Omega |Omega|^2`` (the paper's attitude Lyapunov function without its cross
+term).
 
 The least thrust (``thrust_range``) keeps the mixer's moment authority while the vehicle is
 upside down, where the paper's ``f`` is negative (its model pushes both ways).
@@ -175,7 +176,7 @@ def se3_law(G: np.ndarray, l: int, x: int, r: int, c: int, u: int, aux: int) -> 
     r33 = (qw * qw - qx * qx - qy * qy + qz * qz) * s
     f = min(max(-(a1 * r13 + a2 * r23 + a3 * r33), G[at(c + C_TRANGE, l)]),
             G[at(c + C_TRANGE + 1, l)])
-    # the desired attitude: position mode from -A and the heading (eq. 17-19)
+    # the desired attitude: position mode from -A and the heading
     sp, cp = sincos(G[at(r + L.R_ATT0 + 2, l)])
     na = math.sqrt(a1 * a1 + a2 * a2 + a3 * a3)
     na = na if na > 1e-12 else 1e-12

@@ -251,7 +251,7 @@ NAUX = 8
 
 # --- disturbances: parameters (NDP) and state (NDS) per vehicle; each disturbance
 # kind owns a run of slots in both, assigned in registration order ------------------------
-NDP = 48
+NDP = 80
 NDS = 16
 EXTERNAL = Layout("external_wrench")
 EXT_FORCE_WORLD0 = EXTERNAL.add("force_world", 3, unit="N", doc="world NED")

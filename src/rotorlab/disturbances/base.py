@@ -13,7 +13,15 @@ step and held over the step. A disturbance module registers a :class:`Disturbanc
   its offset (``D[spec.offset + k]``);
 * its compiled ``apply(t, G, nl, dp, ds)``: for lanes ``0:nl`` of a group array, at time
   ``t`` (s), add its wrench into the rows ``group.G_EXT``; ``dp`` and ``ds`` are the first
-  rows of its own parameters and state.
+  rows of its own parameters and state;
+* optionally ``prepare(own, dt, vehicles)``: complete the parameter rows ``own`` (``(m,
+  slots.size)``, the vehicles that have it) for the run's plant step ``dt`` (s) and the
+  vehicles' indices in their batch or study ``vehicles`` (``prepare_rows``, called by
+  ``rl.simulate`` and ``simulate_batch`` before the kernel flies), e.g. a filter's discrete
+  coefficients and a random stream's vehicle number;
+* optionally ``acts_through``: the name of a disturbance it needs beside it on a vehicle
+  (``dryden``'s turbulence acts through ``aero``'s drag), checked by
+  ``pack_disturbances``.
 
 The closed loop calls every registered disturbance whose slot 0 is set for any vehicle of
 a group; with none active it adds nothing and the plant is bit-identical to one without
@@ -28,7 +36,9 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import layout as L
+from .._jit import jit_inline
 from ..errors import ConfigError
+from ..group import at
 from ..registry import Registry
 
 
@@ -44,6 +54,8 @@ class DisturbanceSpec:
     pack_own: Callable[[Any, np.ndarray], None]
     state: L.Layout | None = None
     description: str = ""
+    prepare: Callable[[np.ndarray, float, np.ndarray], None] | None = None
+    acts_through: str = ""
     offset: int = -1
     state_offset: int = -1
 
@@ -87,16 +99,48 @@ def spec_of(config: Any) -> Any:
     return DISTURBANCES.spec_of(config, "disturbances")
 
 
-def pack_disturbances(configs: Any, source: str = "(python)") -> np.ndarray:
+def pack_disturbances(configs: Any, source: str = "(python)", *,
+                      check: bool = True) -> np.ndarray:
     """One vehicle's disturbance vector (``layout.NDP``) from a sequence of configs (at
-    most one of each kind)."""
+    most one of each kind; with ``check``, each one's ``acts_through`` among them)."""
     D = np.zeros(L.NDP)
-    seen: set[str] = set()
+    seen: dict[str, int] = {}
     for i, c in enumerate(configs):
         spec = spec_of(c)
         if spec.name in seen:
             raise ConfigError(source, f"disturbances[{i}]", f"a second {spec.name} "
                               "disturbance: give one of each kind")
-        seen.add(spec.name)
+        seen[spec.name] = i
         spec.pack(c, D)
+    for name, i in seen.items():
+        need = DISTURBANCES.get(name).acts_through
+        if check and need and need not in seen:
+            raise ConfigError(source, f"disturbances[{i}]", f"{name} acts through the "
+                              f"{need} disturbance: add one (type = \"{need}\") beside it")
     return D
+
+
+def prepare_rows(D: np.ndarray, dt: float, first: int = 0) -> np.ndarray:
+    """A copy of the disturbance vectors ``D`` (``(B, NDP)``) completed for plant step
+    ``dt`` (s) by each plug-in's ``prepare``, row ``b`` being the vehicle of index
+    ``first + b`` in its batch or study."""
+    out = np.array(D, dtype=np.float64, copy=True)
+    for spec in DISTURBANCES:
+        if spec.prepare is None:
+            continue
+        rows = np.flatnonzero(out[:, spec.offset] != 0.0)
+        if len(rows):
+            cols = slice(spec.offset, spec.offset + spec.slots.size)
+            own = out[rows, cols]
+            spec.prepare(own, float(dt), first + rows)
+            out[rows, cols] = own
+    return out
+
+
+@jit_inline
+def add_if(G: np.ndarray, row: int, l: int, value: float, act: bool) -> None:
+    """``G[row] += value`` in lane ``l`` where ``act`` (a select, so that the loops over
+    the lanes stay branch-free and vectorise)."""
+    i = at(row, l)
+    old = G[i]
+    G[i] = old + value if act else old

@@ -23,6 +23,7 @@ from ..errors import ConfigError
 from ..params import derive
 from ..progress import progress_bar
 from ..control.base import CONTROLLERS
+from ..disturbances.base import prepare_rows
 from ..layout import NRP, NSUM
 from ..references.base import REFERENCES
 from ..scenarios.objects import Scenario
@@ -198,7 +199,7 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
                   params: np.ndarray | None = None, references: np.ndarray | None = None,
                   disturbances: np.ndarray | None = None, redesign: bool = False,
                   record: str = "summary", sample_every: int | None = None,
-                  **parts: Any) -> PreparedBatch:
+                  first_vehicle: int = 0, **parts: Any) -> PreparedBatch:
     """The arrays of :func:`simulate_batch` (same arguments), without running."""
     if n is not None:
         n = V.integer(_SRC, "n", n, nonneg=True)
@@ -220,6 +221,7 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
                      L.PARAM_NAMES).copy())   # never change the caller's
     R = _rows(references, sc.reference_params, n, NRP, "references")
     D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances", allow_inf=True)
+    D = prepare_rows(D, sc.dt, V.integer(_SRC, "first_vehicle", first_vehicle, nonneg=True))
     check_vehicles(X, P)
     if redesign:
         C = np.stack([sc.controller_vector(p) for p in P])
@@ -237,7 +239,8 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
                    params: np.ndarray | None = None, references: np.ndarray | None = None,
                    disturbances: np.ndarray | None = None, redesign: bool = False,
                    record: str = "summary", sample_every: int | None = None,
-                   progress: bool | None = None, **parts: Any) -> BatchResult:
+                   progress: bool | None = None, first_vehicle: int = 0,
+                   **parts: Any) -> BatchResult:
     """Simulate a batch of vehicles: one scenario, per-vehicle variations.
 
     Args:
@@ -261,6 +264,10 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
             scenario's).
         progress: a progress bar on stderr (``rotorlab.progress``; default: when stderr
             is a terminal, and only once the batch has taken a second).
+        first_vehicle: the index of the batch's first vehicle in a larger study (row
+            ``b`` is vehicle ``first_vehicle + b``): what a per-vehicle random stream is
+            keyed by (``dryden``'s turbulence, ``vehicle = -1``), so that a chunk of a study
+            flies as the whole would.
 
     The per-vehicle arrays are checked before the run, as the objects of a single run
     check themselves: real numbers, no NaN (no infinity but a disturbance's ``t_end``),
@@ -271,7 +278,7 @@ def simulate_batch(scenario: Any, n: int | None = None, *, controller: Any = Non
     return prepare_batch(scenario, n, controller=controller, reference=reference, x0=x0,
                          params=params, references=references, disturbances=disturbances,
                          redesign=redesign, record=record, sample_every=sample_every,
-                         **parts).run(progress=progress)
+                         first_vehicle=first_vehicle, **parts).run(progress=progress)
 
 
 def _check_draw(src: str, scenario: Any, rng: Any) -> None:

@@ -20,6 +20,7 @@ import numpy as np
 from .. import layout as L
 from ..control.base import CONTROLLERS
 from ..control.external import External
+from ..disturbances.base import prepare_rows
 from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
                       LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM)
 from ..progress import progress_bar
@@ -139,7 +140,7 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
     P = sc.params[None]
     C = sc.controller_vector()[None]
     Rp = sc.reference_params[None]
-    D = sc.disturbance_params[None]
+    D = prepare_rows(sc.disturbance_params[None], sc.dt)
     rec = tuple(np.zeros((1, cap, m)) for m in (L.NX, L.NU, L.NR, L.NAUX))
     limits = limits_vector(sc)
     summary = np.zeros((1, NSUM))

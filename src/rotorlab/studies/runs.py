@@ -153,10 +153,12 @@ def check_all(source: str, sc: Scenario, P: np.ndarray) -> None:
                           "table; x0: the scenario's initial state)") from None
 
 
-def fly(sc: Scenario, params: np.ndarray, redesign: bool) -> dict[str, np.ndarray]:
-    """Fly the vehicles of ``params`` (``(B, NP)``) as one batch; their metric columns.
-    (The task a Dask worker runs for one chunk.)"""
-    res = simulate_batch(sc, params=params, redesign=redesign, record="full", progress=False)
+def fly(sc: Scenario, params: np.ndarray, redesign: bool,
+        first: int = 0) -> dict[str, np.ndarray]:
+    """Fly the vehicles of ``params`` (``(B, NP)``), vehicles ``first ..`` of the study, as
+    one batch; their metric columns. (The task a Dask worker runs for one chunk.)"""
+    res = simulate_batch(sc, params=params, redesign=redesign, record="full", progress=False,
+                         first_vehicle=first)
     return vehicle_metrics(sc, res)
 
 
@@ -200,7 +202,7 @@ def fly_local(sc: Scenario, P: np.ndarray, redesign: bool, chunk: int, desc: str
     parts = []
     with progress_bar(len(P), desc, "vehicle", progress) as show:
         for a, b in chunks(len(P), chunk):
-            parts.append(fly(sc, P[a:b], redesign))
+            parts.append(fly(sc, P[a:b], redesign, a))
             if show is not None:
                 show(b)
     return concat(parts)

@@ -117,7 +117,7 @@ def fly_dask(client: Any, sc: Scenario, P: np.ndarray, redesign: bool, chunk: in
 
     sc_f = client.scatter(sc, broadcast=True)
     spans = chunks(len(P), chunk)
-    futures = [client.submit(fly, sc_f, P[a:b], redesign, pure=False) for a, b in spans]
+    futures = [client.submit(fly, sc_f, P[a:b], redesign, a, pure=False) for a, b in spans]
     where = {f.key: i for i, f in enumerate(futures)}
     parts: list[Any] = [None] * len(futures)
     done = 0

@@ -19,8 +19,8 @@ from .control.lqi import LQIConfig
 from .control.lqr import LQRConfig, closed_loop_poles, lqr_gain
 from .control.open_loop import OpenLoop
 from .control.smc import SMCConfig, SMCGains
-from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, ScheduledWrench,
-                           pack_disturbances, register_disturbance)
+from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, Dryden, GroundEffect,
+                           ScheduledWrench, pack_disturbances, register_disturbance)
 from .errors import ConfigError
 from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_effectiveness,
                        wrench_matrix)
@@ -40,7 +40,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Actuators", "Aero", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
-    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
+    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "Dryden", "External", "GroundEffect", "Helix", "Initial",
     "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "ModelOptions", "MotorParams",
     "Observation", "OpenLoop", "OperatingPoint", "Output", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",

@@ -1,7 +1,8 @@
 """``aero``: air drag on the body and on the rotors, in a constant wind with a discrete
 1-cosine gust.
 
-The air moves with the wind ``w(t)`` (m/s, world NED)::
+The air moves with the wind ``w(t)`` (m/s, world NED), plus the turbulence of the
+``dryden`` disturbance where a vehicle has it::
 
     w(t) = wind + gust * (1 - cos(2 pi (t - gust_start) / gust_duration)) / 2
                                      for gust_start <= t < gust_start + gust_duration
@@ -44,9 +45,10 @@ from .. import layout as L
 from .._jit import jit_inline
 from ..elementary import sincos
 from ..frames import world_to_body
-from ..group import G_EXT, G_P, G_X, at
+from ..group import G_DS, G_EXT, G_P, G_X, at
 from ..validation import real, vector
-from .base import DisturbanceSpec, own_slots, register_disturbance
+from . import dryden
+from .base import DisturbanceSpec, add_if, own_slots, register_disturbance
 
 SLOTS = own_slots("aero")
 D_LIN0 = SLOTS.add("body_linear", 3, unit="N/(m/s)", doc="body FRD axes")
@@ -118,18 +120,13 @@ def _pack(config: Aero, own: np.ndarray) -> None:
     own[D_GUST_T] = config.gust_duration
 
 
+TURBULENCE = G_DS + dryden.SPEC.state_offset + dryden.S_WIND0
+"""Rows of the ``dryden`` turbulence of this step (world NED, m/s; 0 without it): that
+plug-in is registered before this one, so it has drawn them when this one runs."""
+
 SCRATCH = L.Layout("aero_scratch")
 S_AIR0 = SCRATCH.add("air_velocity_body", 3, unit="m/s",
                      doc="scratch of the current step: v_a, body FRD (not carried over)")
-
-
-@jit_inline
-def _add(G: np.ndarray, row: int, l: int, value: float, act: bool) -> None:
-    """``G[row] += value`` in a lane that has this plug-in (a select, so that the loops over
-    the lanes stay branch-free and vectorise)."""
-    i = at(row, l)
-    old = G[i]
-    G[i] = old + value if act else old
 
 
 @jit_inline
@@ -146,21 +143,24 @@ def aero_apply(t: float, G: np.ndarray, nl: int, dp: int, ds: int) -> None:
         dur = G[at(dp + D_GUST_T, l)]
         _, c = sincos(2.0 * math.pi * min(max(s / dur, 0.0), 1.0))
         k = 0.5 * (1.0 - c) if (s >= 0.0 and s < dur) else 0.0
-        ax = G[at(G_X + L.VX, l)] - G[at(dp + D_WIND0, l)] - k * G[at(dp + D_GUST0, l)]
+        # the turbulence is subtracted last: where there is none it is +0.0, and x - 0.0
+        # is x bit for bit, so a run without dryden is the one before it existed
+        ax = (G[at(G_X + L.VX, l)] - G[at(dp + D_WIND0, l)] - k * G[at(dp + D_GUST0, l)]
+              - G[at(TURBULENCE, l)])
         ay = (G[at(G_X + L.VX + 1, l)] - G[at(dp + D_WIND0 + 1, l)]
-              - k * G[at(dp + D_GUST0 + 1, l)])
+              - k * G[at(dp + D_GUST0 + 1, l)] - G[at(TURBULENCE + 1, l)])
         az = (G[at(G_X + L.VX + 2, l)] - G[at(dp + D_WIND0 + 2, l)]
-              - k * G[at(dp + D_GUST0 + 2, l)])
+              - k * G[at(dp + D_GUST0 + 2, l)] - G[at(TURBULENCE + 2, l)])
         bx, by, bz = world_to_body(G[at(G_X + L.QW, l)], G[at(G_X + L.QX, l)],
                                    G[at(G_X + L.QY, l)], G[at(G_X + L.QZ, l)], ax, ay, az)
         G[at(ds + S_AIR0, l)] = bx
         G[at(ds + S_AIR0 + 1, l)] = by
         G[at(ds + S_AIR0 + 2, l)] = bz
-        _add(G, f, l, -G[at(dp + D_LIN0, l)] * bx - G[at(dp + D_QUAD0, l)] * abs(bx) * bx,
+        add_if(G, f, l, -G[at(dp + D_LIN0, l)] * bx - G[at(dp + D_QUAD0, l)] * abs(bx) * bx,
              act)
-        _add(G, f + 1, l,
+        add_if(G, f + 1, l,
              -G[at(dp + D_LIN0 + 1, l)] * by - G[at(dp + D_QUAD0 + 1, l)] * abs(by) * by, act)
-        _add(G, f + 2, l,
+        add_if(G, f + 2, l,
              -G[at(dp + D_LIN0 + 2, l)] * bz - G[at(dp + D_QUAD0 + 2, l)] * abs(bz) * bz, act)
     rotor = False
     for l in range(nl):
@@ -184,12 +184,12 @@ def aero_apply(t: float, G: np.ndarray, nl: int, dp: int, ds: int) -> None:
             dot = ux * ex + uy * ey + uz * ez
             c = -G[at(dp + D_ROTOR, l)] * G[at(G_X + L.ROTOR0 + j, l)]
             hx, hy, hz = c * (ux - dot * ex), c * (uy - dot * ey), c * (uz - dot * ez)
-            _add(G, f, l, hx, act)
-            _add(G, f + 1, l, hy, act)
-            _add(G, f + 2, l, hz, act)
-            _add(G, m, l, ry * hz, act)
-            _add(G, m + 1, l, -rx * hz, act)
-            _add(G, m + 2, l, rx * hy - ry * hx, act)
+            add_if(G, f, l, hx, act)
+            add_if(G, f + 1, l, hy, act)
+            add_if(G, f + 2, l, hz, act)
+            add_if(G, m, l, ry * hz, act)
+            add_if(G, m + 1, l, -rx * hz, act)
+            add_if(G, m + 2, l, rx * hy - ry * hx, act)
 
 
 SPEC = register_disturbance(DisturbanceSpec(

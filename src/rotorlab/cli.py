@@ -336,14 +336,15 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import benched_controller, run_bench
 
-    if args.controller is not None and args.env:
+    if sum((args.controller is not None, args.env, args.dryden)) > 1:
         with _checking_input():
-            raise ConfigError("rotorlab bench", "--env", "give --env or --controller, not both")
+            raise ConfigError("rotorlab bench", "--env", "give one of --env, --controller "
+                              "and --dryden")
     if args.controller is not None:
         with _checking_input():
             benched_controller(args.controller)
     return run_bench(quick=args.quick, as_json=args.json, env=args.env,
-                     controller=args.controller)
+                     controller=args.controller, dryden=args.dryden)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -408,6 +409,9 @@ def _cmd_study(args: argparse.Namespace, option: str, example: str,
 
     with _checking_input():
         sc = _study_scenario(args)
+        if getattr(args, "wind", None):
+            from .studies.wind import with_wind
+            with_wind(sc, args.wind, seed=args.seed)    # checked before anything flies
         given = _assignments(option, getattr(args, option[2:]), example)
         out = args.out if args.out is not None else default_out(f"{sc.name}-{args.command}")
         check_out_dir(out)
@@ -425,7 +429,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
 
     return _cmd_study(args, "--vary", "mass=normal:rel:0.05", lambda sc, vary: montecarlo(
         sc, args.n, seed=args.seed, vary=vary, redesign=args.redesign,
-        sample_period=args.sample_period, source="--vary"))
+        sample_period=args.sample_period, source="--vary", wind=args.wind or ()))
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -443,6 +447,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     with _checking_input():
         sc = _study_scenario(args)
+        if args.wind:
+            from .studies.wind import with_wind
+            sc = with_wind(sc, args.wind, seed=args.seed or 0)
         names = check_controllers(args.controllers)
         for option, given in (("--vary", args.vary), ("--seed", args.seed)):
             if given is not None and not args.montecarlo:
@@ -484,6 +491,15 @@ def _scenario_options(s: argparse.ArgumentParser, default_out: str) -> None:
     s.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
 
 
+def _wind_option(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--wind", action="append", metavar="MODEL:KEY=VALUE,...",
+                   help="wind on every vehicle, repeatable (one per model): "
+                        "constant:north=,east=,down= (m/s, NED), gust:north=,east=,down=,"
+                        "start=,duration= (s), dryden:intensity=,altitude=,airspeed=,"
+                        "heading_deg=,seed= (seed: default --seed); drag=C (N/(m/s)) sets "
+                        "the aero drag it acts through (docs/montecarlo.md)")
+
+
 def _study_options(s: argparse.ArgumentParser) -> None:
     """The options ``montecarlo`` and ``sweep`` share."""
     _scenario_options(s, "out/NAME-STUDY")
@@ -518,9 +534,9 @@ def build_parser() -> argparse.ArgumentParser:
         "montecarlo", help="many vehicles with uncertain parameters: a table of metrics",
         description="Fly N vehicles of a scenario, each with its parameters drawn from "
         "--vary, on the batch kernel; write vehicles.csv (and .parquet with pyarrow), "
-        "summary.json and figures (docs/montecarlo.md). Wind, gusts and drag come from the "
-        "scenario's [[disturbances]] (type = \"aero\"); turbulence and sensor noise do not "
-        "exist yet.")
+        "summary.json and figures (docs/montecarlo.md). Wind, gusts, turbulence and drag come "
+        "from the scenario's [[disturbances]] (types aero, dryden) or --wind; sensor noise "
+        "does not exist yet.")
     _study_options(s)
     s.add_argument("--n", type=_positive_int, required=True, metavar="N",
                    help="number of vehicles")
@@ -529,6 +545,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a parameter and its distribution, repeatable: uniform:rel|abs:LO:HI "
                         "or normal:rel|abs:SIGMA, e.g. mass=normal:rel:0.05, "
                         "izz=uniform:rel:-0.2:0.2 (keys: packed parameter names, SI, rad)")
+    _wind_option(s)
     s.set_defaults(func=_cmd_montecarlo)
     s = sub.add_parser(
         "sweep", help="a grid of parameter values, on Dask: a table of metrics",
@@ -563,6 +580,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--vary", action="append", metavar="KEY=DIST",
                    help="with --montecarlo: a parameter and its distribution, repeatable "
                         "(as rotorlab montecarlo)")
+    _wind_option(s)
     s.set_defaults(func=_cmd_compare)
     s = sub.add_parser("params", help="print a vehicle preset with units")
     s.add_argument("name", metavar="NAME")
@@ -601,6 +619,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", metavar="NAME",
                    help="only the 10,000-vehicle batch of this registered controller, beside "
                         "the numpy baseline of each vehicle's paper controller")
+    s.add_argument("--dryden", action="store_true",
+                   help="only the turbulence workload: 10,000 tilt-rotors with drag and "
+                        "Dryden turbulence beside the undisturbed batch, and the whole 10 s "
+                        "scenario with them")
     s.set_defaults(func=_cmd_bench)
     s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
     s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "

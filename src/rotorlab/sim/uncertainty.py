@@ -119,6 +119,18 @@ class Distribution:
         return self.apply(nominal, dev)
 
 
+def finite_number(source: str, key: str, text: str, where: str = "") -> float:
+    """The finite number written ``text`` (in ``where``, for the message), else a
+    ``ConfigError(source, key, ...)``."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise ConfigError(source, key, f"not a number: {text!r}{where}") from None
+    if not math.isfinite(v):
+        raise ConfigError(source, key, f"must be finite, got {text!r}{where}")
+    return v
+
+
 def parse(source: str, key: str, spec: "str | Distribution") -> Distribution:
     """A :class:`Distribution` from its text (the module's grammar), checked; else a
     ``ConfigError(source, key, ...)`` that quotes the grammar."""
@@ -136,15 +148,7 @@ def parse(source: str, key: str, spec: "str | Distribution") -> Distribution:
     if len(nums) != want:
         raise ConfigError(source, key, f"{kind} takes {want} number(s) after the mode, "
                           f"got {spec!r} ({usage})")
-    vals = []
-    for t in nums:
-        try:
-            v = float(t)
-        except ValueError:
-            raise ConfigError(source, key, f"not a number: {t!r} in {spec!r}") from None
-        if not math.isfinite(v):
-            raise ConfigError(source, key, f"must be finite, got {t!r} in {spec!r}")
-        vals.append(v)
+    vals = [finite_number(source, key, t, f" in {spec!r}") for t in nums]
     if kind == "uniform" and vals[0] > vals[1]:
         raise ConfigError(source, key, f"uniform min {vals[0]:g} is above max {vals[1]:g}")
     if kind == "normal" and vals[0] < 0.0:

@@ -3,13 +3,15 @@
 from one seed, flown on the batch kernel (``rotorlab.studies.runs``), one row of metrics per
 vehicle. The same scenario, ``n``, seed and ``vary`` give the same table, bit for bit.
 
-No wind, turbulence or sensor noise yet: the plant is the scenario's, only its parameters
-vary.
+Wind, gusts and Dryden turbulence are the scenario's disturbances, or given to the study as
+``wind`` specs (``rotorlab.studies.wind``, ``--wind`` on the command line); each vehicle's
+turbulence is its own stream, keyed by the seed and its index in the study, whatever the
+chunk it flies in. No sensor noise yet.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -18,6 +20,7 @@ from .. import validation as V
 from ..errors import ConfigError
 from ..scenarios.objects import Scenario
 from ..sim.uncertainty import Distribution, draw, parse
+from .wind import with_wind
 from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_all, check_chunk,
                    fitted_chunk, fly_local, sampled, scenario_of, summarize)
 
@@ -25,7 +28,8 @@ from .runs import (DEFAULT_CHUNK, StudyResult, build_table, check_all, check_chu
 def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
                vary: Mapping[str, str | Distribution], redesign: bool = False,
                sample_period: float | None = None, chunk: int = DEFAULT_CHUNK,
-               progress: bool | None = None, source: str = "montecarlo") -> StudyResult:
+               progress: bool | None = None, source: str = "montecarlo",
+               wind: str | Sequence[str] = ()) -> StudyResult:
     """Fly ``n`` vehicles of ``scenario`` whose parameters ``vary`` are drawn per vehicle.
 
     Args:
@@ -43,10 +47,14 @@ def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
         chunk: vehicles per kernel call (a multiple of ``layout.LANES``).
         progress: a progress bar on stderr (default: when stderr is a terminal).
         source: the name bad input is reported under (the CLI passes ``--vary``).
+        wind: wind specs (``rotorlab.studies.wind``'s grammar, e.g.
+            ``"dryden:intensity=1.0,drag=0.2"``) put into the scenario's disturbances; a
+            Dryden stream without its own seed takes ``seed``.
 
     Returns:
         a :class:`~rotorlab.studies.runs.StudyResult`; its ``summary`` also records
-        ``scenario``, ``n``, ``seed``, ``vary``, ``redesign`` and ``sample_period_s``.
+        ``scenario``, ``n``, ``seed``, ``vary``, ``redesign``, ``sample_period_s`` and
+        ``wind``.
 
     Bad input (an unknown key, a malformed distribution, min above max, a negative sigma,
     a range or a draw outside what the vehicle allows, ``n < 1``) raises ``ConfigError``
@@ -58,6 +66,9 @@ def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
     if n < 1:
         raise ConfigError(src, "n", f"must be at least 1, got {n}")
     seed = V.integer(src, "seed", seed, nonneg=True)
+    winds = [wind] if isinstance(wind, str) else list(wind)
+    if winds:
+        sc = with_wind(sc, winds, seed=seed)
     chunk = fitted_chunk(sc, check_chunk(src, chunk))
     V.instance(src, "vary", vary, Mapping, "a mapping of parameter names to distributions")
     if not vary:
@@ -72,6 +83,6 @@ def montecarlo(scenario: Scenario | str, n: int, *, seed: int = 0,
     summary: dict[str, Any] = {
         "study": "montecarlo", "scenario": sc.name, "n": n, "seed": seed,
         "vary": {k: str(d) for k, d in dists.items()}, "redesign": bool(redesign),
-        "sample_period_s": sc.sample_period, "duration_s": sc.duration,
+        "sample_period_s": sc.sample_period, "duration_s": sc.duration, "wind": winds,
         **summarize(table, varied)}
     return StudyResult(table, summary, varied, sc)

@@ -224,6 +224,58 @@ def _aero(quick: bool) -> dict[str, Any]:
             "ratio_aero_to_plain": rate_aero / rate_plain}
 
 
+DRYDEN = dict(intensity=1.0, altitude=10.0, airspeed=5.0, seed=1)
+"""The ``dryden`` turbulence of the turbulence workload (beside ``AERO``'s drag)."""
+
+
+def dryden_bench(quick: bool = False) -> dict[str, Any]:
+    """10,000 tilt-rotors (tilt-stabilize) with ``AERO``'s drag and ``DRYDEN``'s turbulence
+    on every vehicle: vehicle-steps/s beside the same batch undisturbed and with the drag
+    alone (random targets, timed in the same run), and the wall time of the whole scenario
+    (1 s with ``quick``) with them, keeping the summary only; and the machine's load
+    averages (1, 5, 15 min) before the run."""
+    from ..disturbances import Aero, Dryden, pack_disturbances
+    from ..scenarios.scenario import load_scenario
+    from ..sim.batch import prepare_batch, random_targets
+
+    load = os.getloadavg()
+    b, n = 10000, STEPS[quick][10000][0]
+    sc = load_scenario(VEHICLES["tilt"])
+    s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
+    R = random_targets(s, b, np.random.default_rng(0))
+    drag = np.tile(pack_disturbances((Aero(**AERO),)), (b, 1))
+    D = np.tile(pack_disturbances((Aero(**AERO), Dryden(**DRYDEN))), (b, 1))
+    jobs = {k: prepare_batch(s, b, references=R, disturbances=d)
+            for k, d in (("plain", None), ("drag", drag), ("dryden", D))}
+    for job in jobs.values():
+        job.run()  # compile / warm
+    rates = {k: b * n / _best(job.run, 3) for k, job in jobs.items()}
+    duration = 1.0 if quick else sc.duration
+    full = prepare_batch(sc.with_values(duration=duration), b, disturbances=D)
+    t0 = time.perf_counter()
+    done = full.run()
+    wall = time.perf_counter() - t0
+    return {"vehicles": b, "scenario": sc.name, "load_average": list(load),
+            "disturbances": {"aero": AERO, "dryden": DRYDEN},
+            "plain_vehicle_steps_per_s": rates["plain"],
+            "drag_vehicle_steps_per_s": rates["drag"],
+            "dryden_vehicle_steps_per_s": rates["dryden"],
+            "ratio_dryden_to_plain": rates["dryden"] / rates["plain"],
+            "full_run_duration_s": duration, "full_run_wall_s": wall,
+            "full_run_ok": int(np.sum(done.status == 0))}
+
+
+def _print_dryden(d: dict[str, Any]) -> None:
+    print(f"turbulence (drag, wind and gust as the aerodynamics workload, plus Dryden), "
+          f"{d['vehicles']} tilt-rotors; load average "
+          + ", ".join(f"{x:.2f}" for x in d["load_average"]))
+    print(f"  {d['dryden_vehicle_steps_per_s']:.4g} vehicle-steps/s; drag alone "
+          f"{d['drag_vehicle_steps_per_s']:.4g}; undisturbed "
+          f"{d['plain_vehicle_steps_per_s']:.4g} (ratio {d['ratio_dryden_to_plain']:.2f})")
+    print(f"  the whole {d['full_run_duration_s']:g} s of {d['scenario']} with them: "
+          f"{d['full_run_wall_s']:.1f} s wall ({d['full_run_ok']} of {d['vehicles']} ok)")
+
+
 ENV_SIZES = (1, 64, 1024)
 ENV_WORKLOADS = {"quad": ("rotorlab/QuadHover-v0", "rates"),
                  "tilt": ("rotorlab/TiltHover-v0", "wrench")}
@@ -320,12 +372,14 @@ def _print_env(res: dict[str, Any]) -> None:
 def bench(quick: bool = False) -> dict[str, Any]:
     """Run every workload; the tilt-rotor's figures at the top level, the conventional
     vehicle's under ``"conventional"``, your own controller's under ``"own_controller"``,
-    the aerodynamics workload's under ``"aero"``."""
+    the aerodynamics workload's under ``"aero"``, the turbulence workload's under
+    ``"dryden"``."""
     base = numpy_baseline
     res = _workload("tilt", quick, base)
     res["conventional"] = _workload("conventional", quick, base)
     res["own_controller"] = _own_controller(quick)
     res["aero"] = _aero(quick)
+    res["dryden"] = dryden_bench(quick)
     res["quick"] = quick
     return res
 
@@ -437,15 +491,19 @@ def _print(res: dict[str, Any]) -> None:
           f"{a['vehicles']} tilt-rotors")
     print(f"  {a['aero_vehicle_steps_per_s']:.4g} vehicle-steps/s; without it "
           f"{a['plain_vehicle_steps_per_s']:.4g} (ratio {a['ratio_aero_to_plain']:.2f})")
+    _print_dryden(res["dryden"])
 
 
 def run_bench(quick: bool = False, as_json: bool = False, env: bool = False,
-              controller: str | None = None) -> int:
+              controller: str | None = None, dryden: bool = False) -> int:
     """CLI entry: print the figures (or one JSON object) of every workload; with ``env``,
     the Gymnasium environments' (``env_bench``); with ``controller``, that controller's
-    batch (``controller_bench``); returns the exit code."""
+    batch (``controller_bench``); with ``dryden``, the turbulence workload alone
+    (``dryden_bench``); returns the exit code."""
     if env:
         res, show = env_bench(quick), _print_env
+    elif dryden:
+        res, show = dryden_bench(quick), _print_dryden
     elif controller is not None:
         res, show = controller_bench(controller, quick), _print_controller
     else:

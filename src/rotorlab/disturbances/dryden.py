@@ -60,8 +60,9 @@ else, so vehicle ``b`` flies the same turbulence alone, in a batch, in any chunk
 Carlo or a sweep: ``vehicle`` is the config's, or, when that is ``-1`` (the default), the
 vehicle's index in its batch (in a Monte Carlo or sweep, in the whole study), written into
 the vehicle's parameter row when the batch is prepared (``disturbances.base.prepare_rows``).
-The uniforms are integer arithmetic, the same on every machine; the normals use ``log``,
-``sqrt`` and rotorlab's own ``sincos``.
+The uniforms are integer arithmetic, the same on every machine; the normals are plain
+floating-point arithmetic (``_log_unit``, ``sqrt`` and rotorlab's own ``sincos``), with no
+call into the C library's ``log``.
 
 Like every disturbance it is evaluated at the start of each plant step and held over the
 step (``disturbances.base``); absent from a vehicle's disturbances it adds nothing.
@@ -273,10 +274,42 @@ def _uniform(key: np.uint64, j: int) -> float:
     return (float(h >> np.uint64(11)) + 0.5) * 1.1102230246251565e-16
 
 
+_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10   # fdlibm's
+
+
+@jit_inline
+def _log_unit(u: float) -> float:
+    """``log(u)`` for ``2^-63 <= u <= 1``, within 2 ulp of the C library's, as plain
+    arithmetic with selects (a call of ``math.log`` would keep the lane loop scalar): ``u``
+    scaled into ``[sqrt(1/2), sqrt(2))`` by powers of two, then ``2 atanh(s)``, ``s = (x -
+    1) / (x + 1)``, to the ``s^21`` term (``|s| < 0.172``: truncation below 1e-18)."""
+    e = 0.0
+    t = u * 4294967296.0
+    u, e = (t, e + 32.0) if t < 1.0 else (u, e)
+    t = u * 65536.0
+    u, e = (t, e + 16.0) if t < 1.0 else (u, e)
+    t = u * 256.0
+    u, e = (t, e + 8.0) if t < 1.0 else (u, e)
+    t = u * 16.0
+    u, e = (t, e + 4.0) if t < 1.0 else (u, e)
+    t = u * 4.0
+    u, e = (t, e + 2.0) if t < 1.0 else (u, e)
+    t = u * 2.0
+    u, e = (t, e + 1.0) if t < 1.0 else (u, e)
+    u, e = (u + u, e + 1.0) if u < 0.7071067811865476 else (u, e)
+    f = u - 1.0
+    s = f / (2.0 + f)
+    z = s * s
+    p = (((((((((z * (1.0 / 21.0) + 1.0 / 19.0) * z + 1.0 / 17.0) * z + 1.0 / 15.0) * z
+              + 1.0 / 13.0) * z + 1.0 / 11.0) * z + 1.0 / 9.0) * z + 1.0 / 7.0) * z
+          + 1.0 / 5.0) * z + 1.0 / 3.0) * z + 1.0
+    return 2.0 * s * p - e * _LN2_LO - e * _LN2_HI
+
+
 @jit_inline
 def _normal_pair(key: np.uint64, j: int) -> tuple[float, float]:
     """Two standard normal numbers from draws ``j, j + 1`` (Box-Muller)."""
-    r = math.sqrt(-2.0 * math.log(_uniform(key, j)))
+    r = math.sqrt(-2.0 * _log_unit(_uniform(key, j)))
     s, c = sincos(6.283185307179586 * _uniform(key, j + 1) - 3.141592653589793)
     return r * c, r * s
 

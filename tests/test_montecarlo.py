@@ -189,7 +189,8 @@ def test_the_progress_bar_moves_per_chunk_and_changes_nothing(short, monkeypatch
     monkeypatch.setattr(progress, "DELAY", 0.0)
     sizes = []
     real = runs.fly
-    monkeypatch.setattr(runs, "fly", lambda sc, P, r: sizes.append(len(P)) or real(sc, P, r))
+    monkeypatch.setattr(runs, "fly", lambda sc, P, r, first=0: sizes.append(len(P))
+                        or real(sc, P, r, first))
     term = Terminal()
     monkeypatch.setattr("sys.stderr", term)
     shown = rl.montecarlo(short, 150, seed=5, vary=vary, chunk=64)

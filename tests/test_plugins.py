@@ -67,6 +67,10 @@ INSTANCES: dict[str, dict[str, list[Any]]] = {
         "aero": [rl.Aero(body_linear=(0.3, 0.3, 0.5), body_quadratic=(0.1, 0.1, 0.2),
                          rotor_drag=2e-4, wind=(2.0, -1.0, 0.0), gust=(0.0, 3.0, 0.5),
                          gust_start=0.05, gust_duration=0.2)],
+        # a fixed stream number: the same turbulence alone and as any row of a batch
+        "dryden": [rl.Dryden(intensity=1.5, altitude=5.0, airspeed=4.0,
+                             heading=math.radians(30.0), seed=7, vehicle=3)],
+        "ground_effect": [rl.GroundEffect(rotor_radius=0.15, ground_z=0.0, height_max=2.0)],
     },
 }
 """Small valid configs of each registered member (name -> one or more instances); the
@@ -181,12 +185,14 @@ def test_disturbance_flies_bit_identical_alone_and_in_a_batch_and_only_on_its_ve
     its own single run, so a disturbance never touches a lane that does not have it (its
     ``active`` slot is 0 there; ``layout.EXT_NONE`` keeps that lane bit-identical)."""
     dist = instances("disturbance", name)[-1]
+    need = rl.DISTURBANCES.get(name).acts_through      # flown beside it, e.g. dryden's aero
+    dists = (dist,) + ((instances("disturbance", need)[-1],) if need else ())
     ref = rl.Setpoint(position=(0.2, 0.0, -0.5))
-    with_d, _ = _alone_and_batch(ref, (dist,))
-    without, _ = _alone_and_batch(ref)
-    D = np.stack([rl.pack_disturbances((dist,)), rl.pack_disturbances(()),
-                  rl.pack_disturbances((dist,))])
-    _, batch = _alone_and_batch(ref, (dist,), batch_disturbances=D)
+    with_d, _ = _alone_and_batch(ref, dists)
+    without, _ = _alone_and_batch(ref, dists[1:])
+    D = np.stack([rl.pack_disturbances(dists), rl.pack_disturbances(dists[1:]),
+                  rl.pack_disturbances(dists)])
+    _, batch = _alone_and_batch(ref, dists, batch_disturbances=D)
     for b, res in enumerate((with_d[0], without[1], with_d[2])):
         _assert_same(res, batch, b)
     assert np.abs(with_d[1].x - without[1].x).max() > 1e-6   # it does act

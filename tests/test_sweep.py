@@ -9,6 +9,7 @@ leave no table behind.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import itertools
 import json
@@ -29,7 +30,10 @@ SC = "tilt-stabilize"
 
 def test_sweep_on_a_two_worker_cluster_equals_one_local_batch():
     distributed = pytest.importorskip("distributed")
-    sc = sampled(rl.load_scenario(SC, duration=0.3), None)
+    # with Dryden turbulence: each vehicle's stream is keyed by its row in the whole sweep,
+    # so the chunks on the workers fly what the one local batch does
+    sc = dataclasses.replace(sampled(rl.load_scenario(SC, duration=0.3), None), disturbances=(
+        rl.Aero(body_linear=(0.3, 0.3, 0.3)), rl.Dryden(intensity=2.0, seed=3)))
     grid = {"mass": "1.0:1.8:3", "izz": "0.2:0.7:50"}       # 150 vehicles: 3 chunks of 64
     P, values = grid_params("test", sc.params, grid)
     local = fly(sc, P, False)          # first: the workers then load the warm cache
@@ -44,6 +48,8 @@ def test_sweep_on_a_two_worker_cluster_equals_one_local_batch():
     np.testing.assert_array_equal(swept.table["mass"], P[:, L.P_MASS])
     for k, v in local.items():
         np.testing.assert_array_equal(swept.table[k], v, err_msg=k)
+    calm = fly(dataclasses.replace(sc, disturbances=sc.disturbances[:1]), P, False)
+    assert np.all(calm["position_rmse_m"] != local["position_rmse_m"])   # turbulence acts
 
 
 def test_cli_sweep_on_the_in_process_cluster_writes_table_and_heatmap(capsys, tmp_path):

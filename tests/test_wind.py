@@ -73,3 +73,18 @@ def test_bad_wind_is_one_line_and_exit_2(wind, key, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and f"--wind: {key}:" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_compare_takes_wind_too(tmp_path, capsys):
+    base = ["compare", "tilt-stabilize", "--duration", "0.3", "--controllers", "lqr,lqi",
+            "--no-plots"]
+    calm = cli.main(base + ["--out", str(tmp_path / "calm")])
+    calm_out = capsys.readouterr().out
+    assert calm == 0
+    assert cli.main(base + ["--wind", "dryden:intensity=2,seed=1,drag=0.5",
+                            "--out", str(tmp_path / "w")]) == 0
+    assert capsys.readouterr().out.split("files in")[0] != calm_out.split("files in")[0]
+    assert cli.main(base + ["--wind", "dryden:intensity=-2,drag=0.5",
+                            "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--wind: dryden.intensity:" in err

@@ -21,8 +21,8 @@ from .control.open_loop import OpenLoop
 from .control.pid import PIDConfig
 from .control.se3 import SE3Config
 from .control.smc import SMCConfig, SMCGains
-from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, ScheduledWrench,
-                           pack_disturbances, register_disturbance)
+from .disturbances import (DISTURBANCES, Aero, DisturbanceSpec, Dryden, GroundEffect,
+                           ScheduledWrench, pack_disturbances, register_disturbance)
 from .errors import ConfigError
 from .geometry import (RotorGeometry, conventional_mixer, paper1_mixer, tilt_effectiveness,
                        wrench_matrix)
@@ -37,16 +37,17 @@ from .sim.external import Actuators, Observation, Wrench
 from .sim.results import SimResult, Status
 from .studies import Comparison, StudyResult, compare, montecarlo, sweep
 from .sim.simulate import simulate
+from .control.constrained import Allocation
 from .control.wrench_set import WrenchSet, WrenchSlice, wrench_set
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "Actuators", "Aero", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
-    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "External", "Helix", "Initial",
-    "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "MinJerk", "ModelOptions",
-    "MotorParams", "Observation", "OpenLoop", "OperatingPoint", "Output", "PIDConfig",
-    "SE3Config", "REFERENCES", "ReferenceSpec",
+    "Actuators", "Aero", "Allocation", "AttitudeSquare", "BatchResult", "CONTROLLERS", "Circle", "ConfigError",
+    "ControllerSpec", "DISTURBANCES", "DisturbanceSpec", "Dryden", "External", "GroundEffect",
+    "Helix", "Initial", "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "MinJerk",
+    "ModelOptions", "MotorParams", "Observation", "OpenLoop", "OperatingPoint", "Output",
+    "PIDConfig", "SE3Config", "REFERENCES", "ReferenceSpec",
     "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
     "SimResult", "Status", "StudyResult", "VehicleParams", "Wrench", "animate", "builtin_names",
     "closed_loop_poles", "compare", "Comparison", "conventional_mixer", "linearize", "linearize_closed_loop",

@@ -30,9 +30,19 @@ def _worst(m: dict[str, Any], axes: tuple[str, ...], key: str) -> float:
     return math.inf if any(v is None for v in vals) else max(vals)
 
 
-def _err_after(res: SimResult, t0: float) -> float:
+def position_error_after(res: SimResult, t0: float) -> float | None:
+    """The largest position error (m) of run ``res`` at its samples from ``t0`` (s) on;
+    ``None`` for a run that ended before ``t0``."""
     sel = res.t >= t0
-    return float(np.max(np.linalg.norm(res.position[sel] - res.r[sel, 0:3], axis=1)))
+    if not sel.any():
+        return None
+    return float(np.max(np.linalg.norm(res.position[sel] - res.position_ref[sel], axis=1)))
+
+
+def _err_after(res: SimResult, t0: float) -> float:
+    e = position_error_after(res, t0)
+    assert e is not None, f"{res.scenario.name} ended before {t0} s"
+    return e
 
 
 def _att_err_after(res: SimResult, t0: float) -> float:

@@ -449,17 +449,15 @@ def _controller_scenario(name: str, kind: str) -> Any:
     have), else the bench's scenario with the controller's default config."""
     import dataclasses
 
-    from ..control.base import CONTROLLERS, vehicle_kind
-    from ..scenarios.scenario import builtin_names, load_scenario
+    from ..control.base import CONTROLLERS
+    from ..scenarios.scenario import builtin_flying, load_scenario
 
+    s = builtin_flying(name, "tilt_rotor" if kind == "tilt" else kind,
+                       first=(VEHICLES[kind],), level_start=True)
+    if s is not None:
+        return s if not s.disturbances else dataclasses.replace(
+            s, name=f"{s.name} without disturbances", disturbances=())
     sc = load_scenario(VEHICLES[kind])
-    kind_name = "tilt_rotor" if kind == "tilt" else kind
-    for n in [VEHICLES[kind]] + builtin_names():
-        s = load_scenario(n)
-        if (s.controller_kind == name and vehicle_kind(s.vehicle) == kind_name
-                and not any(s.initial.attitude)):
-            return s if not s.disturbances else dataclasses.replace(
-                s, name=f"{s.name} without disturbances", disturbances=())
     return dataclasses.replace(sc, name=f"{sc.name} with {name} defaults",
                                controller=CONTROLLERS.get(name).config())
 

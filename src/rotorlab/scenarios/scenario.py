@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 import tomllib
 from importlib import resources
@@ -36,7 +37,8 @@ _VEH_OVERRIDE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "j_rotor", "j_t
                  "arm_length", "rotor_speed_max", "tilt_max_deg", "tilt_rate_max",
                  "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
 
-__all__ = ["MAX_COUNT", "Initial", "Limits", "Metrics", "Output", "Scenario", "builtin_names",
+__all__ = ["MAX_COUNT", "Initial", "Limits", "Metrics", "Output", "Scenario", "builtin_flying",
+           "builtin_names",
            "load_raw", "load_scenario", "parse_set", "resolve", "resolved_tables",
            "scenario_with", "to_toml"]
 
@@ -48,6 +50,33 @@ def builtin_names() -> list[str]:
     """Names of the built-in scenarios."""
     files = resources.files("rotorlab") / "scenarios"
     return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+@functools.lru_cache(maxsize=None)
+def _builtin(name: str) -> Scenario:
+    return load_scenario(name)
+
+
+def builtin_flying(controller: str, kind: str, *, first: tuple[str, ...] = (),
+                   level_start: bool = False, moving_setpoint: bool = False
+                   ) -> Scenario | None:
+    """The first built-in scenario (those named in ``first``, then all in name order) that
+    flies controller ``controller`` on a vehicle of kind ``kind`` (``"tilt_rotor"`` or
+    ``"conventional"``), optionally starting level and flying to a setpoint away from the
+    origin; ``None`` if there is none. Each built-in scenario is loaded once a process."""
+    from ..control.base import vehicle_kind
+
+    for n in (*first, *builtin_names()):
+        s = _builtin(n)
+        if s.controller_kind != controller or vehicle_kind(s.vehicle) != kind:
+            continue
+        if level_start and any(s.initial.attitude):
+            continue
+        if moving_setpoint and not (s.reference_kind == "setpoint" and any(
+                p != 0.0 for p in getattr(s.reference, "position", ()))):
+            continue
+        return s
+    return None
 
 
 def _read(name_or_path: str) -> tuple[dict[str, Any], str]:

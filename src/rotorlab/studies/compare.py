@@ -29,7 +29,7 @@ import numpy as np
 from ..control.base import CONTROLLERS, vehicle_kind
 from ..errors import ConfigError
 from ..scenarios.objects import Scenario
-from ..scenarios.scenario import builtin_names, load_scenario
+from ..scenarios.scenario import builtin_flying, builtin_names, load_scenario
 from ..sim.results import SimResult
 from ..sim.simulate import simulate
 from .runs import StudyResult, scenario_of
@@ -61,14 +61,8 @@ def settings_for(name: str, sc: Scenario) -> Any:
     spec = CONTROLLERS.get(name, "compare", "--controllers")
     if sc.controller_kind == name:
         return sc.controller
-    kind = vehicle_kind(sc.vehicle)
-    for other in builtin_names():
-        o = load_scenario(other)
-        if (o.controller_kind == name and vehicle_kind(o.vehicle) == kind
-                and o.reference_kind == "setpoint"
-                and any(p != 0.0 for p in getattr(o.reference, "position", ()))):
-            return o.controller
-    return spec.config()
+    o = builtin_flying(name, vehicle_kind(sc.vehicle), moving_setpoint=True)
+    return spec.config() if o is None else o.controller
 
 
 def check_controllers(names: Sequence[str] | str, source: str = "--controllers") -> list[str]:

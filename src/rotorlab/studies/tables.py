@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import layout as L
 
+from ..analysis.results import position_error_after
 from ..control.base import CONTROLLERS
 from ..scenarios.scenario import load_scenario
 from ..sim.results import SimResult
@@ -24,12 +25,10 @@ README_MC = 100
 
 
 def _error_after(res: SimResult, t0: float) -> str:
-    """The largest position error at ``t >= t0`` (m), or ``-`` for a run that ended
-    before."""
-    sel = res.t >= t0
-    if not sel.any():
-        return "-"
-    return f"{np.linalg.norm(res.position[sel] - res.position_ref[sel], axis=1).max():.3g}"
+    """``position_error_after`` as the table shows it: ``-`` for a run that ended before
+    ``t0``."""
+    e = position_error_after(res, t0)
+    return "-" if e is None else f"{e:.3g}"
 
 
 def readme_markdown() -> str:
@@ -69,9 +68,15 @@ def readme_markdown() -> str:
 
 ALLOCATION_CASES = ("tilt-step-20m", "tilt-attitude-60", "lqr-waypoint-20m")
 """The scenarios of the README's allocation table: steps past what the rotors give at once."""
+SHAPING = {"reference.shaping.type": "min_jerk", "reference.shaping.speed_max": 5.0,
+           "reference.shaping.acceleration_max": 2.0}
+"""The table's reference shaping: a min-jerk path at 5 m/s and 2 m/s^2 at most."""
 ALLOCATION_VARIANTS = {"pinv_clip": {},
-                       "constrained": {"allocation.method": "constrained"}}
-"""Each case's runs, as ``--set`` overrides of its scenario file."""
+                       "pinv_clip, shaped": SHAPING,
+                       "constrained": {"allocation.method": "constrained"},
+                       "constrained, shaped": {"allocation.method": "constrained", **SHAPING}}
+"""Each case's runs, as ``--set`` overrides of its scenario file (the shaped ones only where
+the reference is a setpoint: shaping shapes a setpoint's position)."""
 
 
 def allocation_markdown() -> str:
@@ -88,6 +93,9 @@ def allocation_markdown() -> str:
     for case in ALLOCATION_CASES:
         base = load_scenario(case)
         for variant, sets in ALLOCATION_VARIANTS.items():
+            if any(k.startswith("reference.shaping") for k in sets) and (
+                    base.reference_kind != "setpoint"):
+                continue
             res = simulate(scenario_with(base, sets) if sets else base)
             m = compute_metrics(res)
             status = m["status"] if res.status.label == "ok" else (

@@ -13,7 +13,9 @@ from rotorlab import layout as L
 from rotorlab.control.allocation import allocate_tilt, allocation_pinv, mix_conventional, \
     mixer_inverse
 from rotorlab.control.base import set_allocation
-from rotorlab.control.constrained import Allocation, allocate, objective_matrices
+from rotorlab.control.allocation import FLAG_ROTOR_LIMIT
+from rotorlab.control.constrained import Allocation, allocate
+from rotorlab.geometry import wrench_matrix
 from rotorlab.errors import ConfigError
 from rotorlab.scenarios.scenario import load_scenario, scenario_with
 
@@ -62,12 +64,21 @@ def _window(tilt, amax, step):
     return lo, hi
 
 
-def _objective(C, w, z):
-    A, AW, H = objective_matrices(C)
-    Wt = C[L.CM_ALLOC + L.CA_WEIGHTS:L.CM_ALLOC + L.CA_WEIGHTS + 6]
+def _problem(P, tilt, weights=Allocation().weights):
+    """The documented objective's ``A``, ``W`` and ``H = A^T W A + eps I`` built here from
+    the wrench map and the weights (not from the controller vector)."""
+    A = wrench_matrix(P) if tilt else wrench_matrix(P)[:, 1::2]
+    Wt = np.asarray(weights, dtype=float)
+    AtWA = A.T @ (Wt[:, None] * A)
+    H = AtWA + 1e-6 * np.trace(AtWA) / A.shape[1] * np.eye(A.shape[1])
+    return A, Wt, H
+
+
+def _objective(problem, w, z):
+    A, Wt, H = problem
     e = A @ z - w
-    # 1/2 (Az - w)' W (Az - w) + 1/2 eps |z|^2 = 1/2 z'Hz - (A'Ww)'z + 1/2 w'Ww
-    return 0.5 * z @ H @ z - (AW @ w) @ z + 0.5 * w @ (Wt * w), e
+    # 1/2 (Az - w)' W (Az - w) + 1/2 eps |z|^2
+    return 0.5 * e @ (Wt * e) + 0.5 * z @ (H - A.T @ (Wt[:, None] * A)) @ z
 
 
 def _cases(rng, n, m_g, tilt_max):
@@ -90,7 +101,8 @@ def test_matches_an_external_qp_solver(kind):
     rmin = extra.get("rotor_speed_min", 0.0) ** 2
     sides = extra.get("polygon_sides", Allocation().polygon_sides)
     step = v.tilt_rate_max / sc.control_rate if extra.get("tilt_rate_limit", True) else 9.0
-    _, AW, H = objective_matrices(C)
+    problem = _problem(P, kind != "conventional")
+    A, Wt, H = problem
     rng = np.random.default_rng(20261217)
     counts: dict[str, int] = {}
     compared = 0
@@ -102,15 +114,21 @@ def test_matches_an_external_qp_solver(kind):
             rows, b = _box(R, rmin)
         else:
             rows, b = _polygon(*_window(tilt, v.tilt_max, step), sides, R, rmin)
+        if kind != "conventional":
+            # every tilt command within its window, also a stopped rotor's
+            lo, hi = _window(tilt, v.tilt_max, step)
+            assert (r.u[4:] >= lo - 1e-12).all() and (r.u[4:] <= hi + 1e-12).all(), r
+        # the constrained allocation never clips, so never says rotor_limit
+        assert not r.flags & FLAG_ROTOR_LIMIT
         if r.status == "unconstrained":
             continue
         # the kernel's answer is within the polygon (to round-off of n_max^2)
         assert (rows @ r.z - b).min() >= -1e-9 * R
         if r.status == "iteration_cap":
             continue
-        zq = quadprog.solve_qp(H, AW @ w, rows.T, b, 0)[0]
-        jk, _ = _objective(C, w, r.z)
-        jq, _ = _objective(C, w, zq)
+        zq = quadprog.solve_qp(H, A.T @ (Wt * w), rows.T, b, 0)[0]
+        jk = _objective(problem, w, r.z)
+        jq = _objective(problem, w, zq)
         assert abs(jk - jq) <= 1e-8 * abs(jq), (kind, w, tilt, r, jk, jq)
         compared += 1
     # report: how often each status, and the iteration cap
@@ -165,8 +183,8 @@ def test_moments_come_first_when_the_wrench_is_out_of_reach():
     assert r.status == "infeasible"
     rows, b = _polygon(np.full(4, -v.tilt_max), np.full(4, v.tilt_max), 6,
                        v.rotor_speed_max ** 2, 0.0)
-    A, AW, H = objective_matrices(C)
-    zq = quadprog.solve_qp(H, AW @ w, rows.T, b, 0)[0]
+    A, Wt, H = _problem(P, True)
+    zq = quadprog.solve_qp(H, A.T @ (Wt * w), rows.T, b, 0)[0]
     mq = np.linalg.norm((A @ zq - w)[3:])
     assert r.moment_error == pytest.approx(mq, rel=1e-6, abs=1e-9)
     u = np.zeros(L.NU)
@@ -190,6 +208,10 @@ def test_moments_come_first_when_the_wrench_is_out_of_reach():
      "vehicle.rotor_speed_max"),
     ({"allocation.method": "constrained", "allocation.rotor_speed_min": 400.0},
      "allocation.rotor_speed_min"),
+    ({"allocation.method": "constrained", "vehicle_overrides.rotor_speed_max": 345.0,
+      "allocation.rotor_speed_min": 325.0, "allocation.polygon_sides": 2},
+     "allocation.rotor_speed_min"),
+    ({"allocation.max_iterations": 10 ** 6}, "allocation.max_iterations"),
 ])
 def test_bad_limits_and_weights_are_one_line(sets, key, tmp_path, capsys):
     with pytest.raises(ConfigError) as e:
@@ -210,7 +232,7 @@ def test_conventional_priority_is_roll_and_pitch_then_yaw_then_thrust():
     v = sc.vehicle
     w = np.array([0.0, 0.0, -v.mass * v.g, 0.6, 0.0, 0.3])
     r = allocate(w, C)
-    A, _, _ = objective_matrices(C)
+    A, _, _ = _problem(P, False)
     e = A @ r.z - w
     assert r.status == "infeasible"
     # weighted least squares, not a strict order: roll within 1 % of what was asked,
@@ -231,13 +253,29 @@ def test_a_20_m_step_flies_with_the_constrained_allocation_and_flips_without():
     assert con.status.label == "ok"
     assert np.degrees(con.summary[L.S_ATT_MAX]) < 10.0
     assert np.linalg.norm(con.position[-1] - con.position_ref[-1]) < 1e-3
-    # the recorded statuses: codes 0-3, saturated updates counted by the kernel match the
-    # recording where it samples every update
-    names = list(con.aux_names)
-    st = con.aux[:, names.index("alloc_status")]
-    assert set(np.unique(st)) <= {0.0, 1.0, 2.0, 3.0} and (st != 0).any()
-    assert con.summary[L.S_SATURATED] > 0
-    assert con.aux[:, names.index("alloc_iterations")].max() <= Allocation().max_iterations
+    # the updates the kernel counts as saturated are those whose recorded status is not 0,
+    # where the recording samples every update (the last sample repeats the final update)
+    every = simulate(scenario_with(sc, {"allocation.method": "constrained",
+                                        "output.sample_period": sc.dt}))
+    st = every.aux[:-1, list(every.aux_names).index("alloc_status")]
+    assert every.summary[L.S_SATURATED] == np.count_nonzero(st) > 0
+
+
+@pytest.mark.parametrize("name, sets", [
+    ("tilt-stabilize", {"reference.position": [0.3, 0.2, -0.3],
+                        "reference.attitude_deg": [0.0, 0.0, 0.0],
+                        "allocation.tilt_rate_limit": False}),
+    ("lqr-waypoint", {})])
+def test_within_the_limits_a_run_is_bit_identical_to_pinv_clip(name, sets):
+    """The kernels' fast path: a run that never leaves the limits flies exactly as with the
+    paper's allocation."""
+    from rotorlab.sim.simulate import simulate
+
+    sc = scenario_with(load_scenario(name), sets) if sets else load_scenario(name)
+    clip = simulate(sc)
+    con = simulate(scenario_with(sc, {"allocation.method": "constrained"}))
+    assert con.summary[L.S_SATURATED] == 0 and clip.summary[L.S_SATURATED] == 0
+    assert np.array_equal(con.x, clip.x) and np.array_equal(con.u, clip.u)
 
 
 def test_one_vehicle_is_bit_identical_alone_and_in_a_batch():

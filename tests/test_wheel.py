@@ -115,6 +115,8 @@ def test_installed_wheel_lists_runs_and_benches(installed: dict[str, Path]) -> N
     assert a["vehicles"] == 10000 and a["ratio_aero_to_plain"] == pytest.approx(
         a["aero_vehicle_steps_per_s"] / a["plain_vehicle_steps_per_s"])
     c = res["allocation"]
-    assert c["vehicles"] == 10000 and c["ratio_constrained_to_pinv_clip"] == pytest.approx(
-        c["constrained_vehicle_steps_per_s"] / c["pinv_clip_vehicle_steps_per_s"])
-    assert 0.0 <= c["saturated_update_share"] <= 1.0
+    assert c["vehicles"] == 10000
+    for r in (c["random_targets"], c["scenario"]):
+        assert r["ratio_constrained_to_pinv_clip"] == pytest.approx(
+            r["constrained_vehicle_steps_per_s"] / r["pinv_clip_vehicle_steps_per_s"])
+        assert 0.0 < r["saturated_update_share"] < 1.0

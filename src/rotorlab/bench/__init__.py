@@ -256,29 +256,40 @@ def _aero(quick: bool) -> dict[str, Any]:
 
 
 def _allocation(quick: bool) -> dict[str, Any]:
-    """10,000 tilt-rotors (tilt-stabilize, random targets) with the paper's ``pinv_clip``
-    allocation and with the ``constrained`` one, timed in the same run, and the share of
-    controller updates the constrained allocation found saturated (those that run the
-    active-set solver)."""
+    """10,000 tilt-rotors with the paper's ``pinv_clip`` allocation and with the
+    ``constrained`` one, timed in the same run, two ways: the first 200 steps toward random
+    targets (most updates saturated: the worst case, where every update runs the active-set
+    solver), and the whole tilt-stabilize scenario (1 s with ``quick``), where the rotors
+    saturate only at the start; with the share of controller updates each found saturated."""
     from ..scenarios.scenario import load_scenario, scenario_with
     from ..sim.batch import prepare_batch, random_targets
 
     b, n = 10000, STEPS[quick][10000][0]
     sc = load_scenario(VEHICLES["tilt"])
+    con_sc = scenario_with(sc, {"allocation.method": "constrained"})
     s = sc.with_values(duration=n * sc.dt, **{"output.sample_period": sc.dt})
     R = random_targets(s, b, np.random.default_rng(0))
-    plain = prepare_batch(s, b, references=R)
-    con = prepare_batch(scenario_with(s, {"allocation.method": "constrained"}), b,
-                        references=R)
-    plain.run()
-    out = con.run()  # compile / warm
-    rate_plain = b * n / _best(plain.run, 3)
-    rate_con = b * n / _best(con.run, 3)
-    updates = b * (n // max(int(round(1.0 / (s.control_rate * s.dt))), 1))
-    return {"vehicles": b, "scenario": sc.name, "pinv_clip_vehicle_steps_per_s": rate_plain,
-            "constrained_vehicle_steps_per_s": rate_con,
-            "ratio_constrained_to_pinv_clip": rate_con / rate_plain,
-            "saturated_update_share": float(out.summary[:, L.S_SATURATED].sum()) / updates}
+    out: dict[str, Any] = {"vehicles": b, "scenario": sc.name}
+    duration = 1.0 if quick else sc.duration
+    for label, plain, con, repeat in (
+            ("random_targets", prepare_batch(s, b, references=R),
+             prepare_batch(con_sc.with_values(duration=s.duration,
+                                              **{"output.sample_period": sc.dt}), b,
+                           references=R), 3),
+            ("scenario", prepare_batch(sc.with_values(duration=duration), b),
+             prepare_batch(con_sc.with_values(duration=duration), b), 1)):
+        steps = int(round(plain.n_steps))
+        plain.run()
+        done = con.run()  # compile / warm
+        rate_plain = b * steps / _best(plain.run, repeat)
+        rate_con = b * steps / _best(con.run, repeat)
+        updates = b * (steps // con.control_every)
+        out[label] = {"steps": steps, "pinv_clip_vehicle_steps_per_s": rate_plain,
+                      "constrained_vehicle_steps_per_s": rate_con,
+                      "ratio_constrained_to_pinv_clip": rate_con / rate_plain,
+                      "saturated_update_share":
+                          float(done.summary[:, L.S_SATURATED].sum()) / updates}
+    return out
 
 
 DRYDEN = dict(intensity=1.0, altitude=10.0, airspeed=5.0, seed=1)
@@ -554,11 +565,14 @@ def _print(res: dict[str, Any]) -> None:
           f"{a['plain_vehicle_steps_per_s']:.4g} (ratio {a['ratio_aero_to_plain']:.2f})")
     _print_dryden(res["dryden"])
     c = res["allocation"]
-    print(f"constrained allocation, {c['vehicles']} tilt-rotors "
-          f"({100 * c['saturated_update_share']:.1f} % of updates saturated)")
-    print(f"  {c['constrained_vehicle_steps_per_s']:.4g} vehicle-steps/s; with pinv_clip "
-          f"{c['pinv_clip_vehicle_steps_per_s']:.4g} (ratio "
-          f"{c['ratio_constrained_to_pinv_clip']:.2f})")
+    print(f"constrained allocation beside pinv_clip, {c['vehicles']} tilt-rotors")
+    for label, what in (("random_targets", "random targets"),
+                        ("scenario", f"the whole {c['scenario']}")):
+        r = c[label]
+        print(f"  {what}, {r['steps']} steps ({100 * r['saturated_update_share']:.1f} % of "
+              f"updates saturated): {r['constrained_vehicle_steps_per_s']:.4g} "
+              f"vehicle-steps/s; pinv_clip {r['pinv_clip_vehicle_steps_per_s']:.4g} (ratio "
+              f"{r['ratio_constrained_to_pinv_clip']:.2f})")
 
 
 def run_bench(quick: bool = False, as_json: bool = False, env: bool = False,

@@ -5,7 +5,8 @@ limits, solved in the kernels by a primal active-set method (``allocation.method
 **Variables.** The tilt-rotor's ``z = (N_l1, N_v1, ..., N_l4, N_v4)`` of paper 2 eq. 13
 (rad^2/s^2), wrench ``A z`` (``geometry.wrench_matrix``); the conventional quadrotor's
 ``z = (n_1^2, ..., n_4^2)``, wrench ``A_0 z`` (the ``N_v`` columns). Commands follow exactly:
-``n = |z_i|^(1/2)``, ``alpha = atan2(N_l, N_v)``.
+``n = |z_i|^(1/2)``, ``alpha = atan2(N_l, N_v)`` (a stopped rotor, ``z_i = 0``, keeps the tilt
+of its window nearest the one it has).
 
 **Limits.** Per tilting rotor, ``(N_l, N_v) = n^2 (sin alpha, cos alpha)`` must lie in the
 annular sector ``n_min^2 <= r <= n_max^2``, ``theta_lo <= alpha <= theta_hi``, where the
@@ -76,8 +77,9 @@ STATUS_NAMES = {STATUS_UNCONSTRAINED: "unconstrained", STATUS_SATURATED: "satura
 """``unconstrained``: the pseudo-inverse solution is within the limits; ``saturated``: it is
 not, and the QP attains the wrench (relative weighted error below ``ATTAINED``) through the
 null space or the other rotors; ``infeasible``: the wrench is out of reach and the QP's
-answer is the weighted best effort; ``iteration_cap``: ``max_iterations`` ran out (the
-iterate, within the limits, is used)."""
+answer is the weighted best effort; ``iteration_cap``: ``max_iterations`` ran out, or a
+step's reduced Hessian was not positive definite (the iterate, within the limits, is
+used)."""
 ALLOC_NAMES = L.ALLOC_NAMES
 ATTAINED = 1e-4
 """Relative weighted wrench error below which a saturated update counts as attained."""
@@ -86,13 +88,17 @@ MIN_WINDOW = 1e-4
 """Narrowest tilt window, rad (a tilt already at or past its limit): a wedge of zero width
 would make its two edges one constraint twice."""
 MAX_SIDES = 8
+MAX_ITERATIONS = 1000
 NCON = L.NROTORS * (MAX_SIDES + 3)
 SAT_FLAGS = FLAG_ROTOR_LIMIT | FLAG_TILT_LIMIT | FLAG_ROTOR_FLOOR
 
 # constraint kinds (for the flags of an active limit)
 _EDGE, _CHORD, _INNER, _FLOOR, _CEIL = 0, 1, 2, 3, 4
-_KIND_FLAG = (FLAG_TILT_LIMIT, FLAG_ROTOR_LIMIT, FLAG_ROTOR_LIMIT, FLAG_ROTOR_FLOOR,
-              FLAG_ROTOR_LIMIT)
+_KIND_FLAG = (FLAG_TILT_LIMIT, 0, FLAG_ROTOR_FLOOR, FLAG_ROTOR_FLOOR, 0)
+"""The flag an active limit sets: a tilt window's edge ``tilt_limit``, a lower speed limit
+``rotor_floor``; the upper speed limits none, since the constrained allocation never clips a
+command (``rotor_limit`` means a clipped rotor, what ``limits.rotor_saturation = "fail"``
+fails a run for)."""
 
 # the flat scratch of one solve (rows G_ASCR of a group, one lane at a time)
 _S_CON = 0                       # NCON x (v0, v1, c0, c1, b, kind)
@@ -108,7 +114,8 @@ _S_COL = _S_GR + 8               # 8 null-space columns (va, vb, da, db)
 _S_M = _S_COL + 32               # Z^T H Z, then its Cholesky factor
 _S_Y = _S_M + 64                 # the columns' coefficients
 _S_LAM = _S_Y + 8                # multipliers, aligned with the working set
-_S_END = _S_LAM + 8
+_S_WIN = _S_LAM + 8              # each rotor's tilt window (lo, hi)
+_S_END = _S_WIN + 8
 assert _S_END <= GROUP["allocation_scratch"].size * W, "allocation scratch too small"
 
 
@@ -145,12 +152,14 @@ class Allocation:
                            V.real(src, "rotor_speed_min", self.rotor_speed_min, nonneg=True))
         object.__setattr__(self, "weights",
                            V.vector(src, "weights", self.weights, 6, positive=True))
+        V.integer(src, "polygon_sides", self.polygon_sides)
+        V.integer(src, "max_iterations", self.max_iterations)
         if not 1 <= self.polygon_sides <= MAX_SIDES:
             raise ConfigError(src, "polygon_sides",
                               f"must be 1 to {MAX_SIDES}, got {self.polygon_sides}")
-        if self.max_iterations < 1:
+        if not 1 <= self.max_iterations <= MAX_ITERATIONS:
             raise ConfigError(src, "max_iterations",
-                              f"must be at least 1, got {self.max_iterations}")
+                              f"must be 1 to {MAX_ITERATIONS}, got {self.max_iterations}")
 
     def check_hover(self, vehicle: object, source: str = "Allocation") -> None:
         """``ConfigError`` when the limits leave the vehicle no level hover: the hover speed
@@ -170,6 +179,12 @@ class Allocation:
                               f"{self.rotor_speed_min:g} rad/s is not below the hover speed "
                               f"{n_hover:.1f} rad/s: no feasible hover")
         tilt = vehicle.tilt_max > 0.0  # type: ignore[attr-defined]
+        inner = (nmax * nmax * math.cos(vehicle.tilt_max / self.polygon_sides)  # type: ignore[attr-defined]
+                 if tilt else nmax * nmax)
+        if self.rotor_speed_min ** 2 >= inner:
+            raise ConfigError(source, "allocation.rotor_speed_min",
+                              f"{self.rotor_speed_min:g} rad/s leaves a rotor's polygon empty "
+                              f"(its chords reach down to {math.sqrt(inner):.1f} rad/s)")
         reach = nmax * math.sqrt(math.cos(sector_loss_angle(2.0 * vehicle.tilt_max,  # type: ignore[attr-defined]
                                                             self.polygon_sides))) if (
             tilt and self.polygon_sides % 2) else nmax
@@ -485,6 +500,8 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
                 continue
             j = _S_CON + 6 * i
             v0, v1 = int(G[_sc(j)]), int(G[_sc(j + 1)])
+            if _block(G, m, v0)[1 if v1 != v0 else 0] >= 0:
+                continue            # the rotor is already fixed (its step is zero)
             ad = (G[_sc(j + 2)] * (G[_sc(_S_ZN + v0)] - G[_sc(_S_Z + v0)])
                   + G[_sc(j + 3)] * (G[_sc(_S_ZN + v1)] - G[_sc(_S_Z + v1)]))
             if ad < 0.0:
@@ -494,7 +511,7 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
         for r in range(nv):
             z = G[_sc(_S_Z + r)]
             G[_sc(_S_Z + r)] = z + alpha * (G[_sc(_S_ZN + r)] - z)
-        if block >= 0:
+        if block >= 0 and m < nv:
             G[_sc(_S_INW + block)] = 1.0
             G[_sc(_S_WL + m)] = block
             m += 1
@@ -547,6 +564,7 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
             ang = math.atan2(nl, nvv)
             feasible = feasible and r2 <= R and r2 >= rmin and lo <= ang <= hi
             ncon = _tilt_polygon(G, ncon, i, lo, hi, R, rmin, K)
+            G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)] = lo, hi
             tc = 0.5 * (lo + hi)
             rs = 0.5 * (max(rmin, 0.0) + R * math.cos(0.5 * (hi - lo) / K))
             _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * math.sin(tc),
@@ -573,7 +591,10 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
             nl, nvv = G[_sc(_S_Z + 2 * i)], G[_sc(_S_Z + 2 * i + 1)]
             n = min(math.sqrt(math.sqrt(nl * nl + nvv * nvv)), nmax)
             G[at(G_U + L.CMD_ROTOR0 + i, l)] = n
-            G[at(G_U + L.CMD_TILT0 + i, l)] = min(max(math.atan2(nl, nvv), -amax), amax)
+            # within the window (a stopped rotor, z_i = 0, keeps the tilt nearest its own)
+            lo, hi = G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)]
+            ang = math.atan2(nl, nvv) if n > 0.0 else G[at(G_X + L.TILT0 + i, l)]
+            G[at(G_U + L.CMD_TILT0 + i, l)] = min(max(ang, lo), hi)
         else:
             G[at(G_U + L.CMD_ROTOR0 + i, l)] = min(math.sqrt(max(G[_sc(_S_Z + i)], 0.0)),
                                                    nmax)
@@ -711,6 +732,8 @@ def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None
     w = np.ascontiguousarray(wrench, dtype=float).reshape(6)
     C = np.ascontiguousarray(C, dtype=float).reshape(L.NC)
     t = np.zeros(L.NROTORS) if tilt is None else np.ascontiguousarray(tilt, dtype=float)
+    if t.shape != (L.NROTORS,):
+        raise ValueError(f"allocate: tilt must be {L.NROTORS} angles (rad), got shape {t.shape}")
     b = C[L.CM_ALLOC:]
     nv = int(b[L.CA_NV])
     o = L.NALLOC_HEAD

@@ -302,10 +302,14 @@ class Scenario:
                               f"must divide the duration {duration:g} s into whole samples")
         self.initial.state(self.vehicle)    # rotor speed and tilts within the limits
         if self.allocation.method != "pinv_clip":
-            if spec.name == "open_loop":
+            if spec.name in ("open_loop", "external"):
                 raise ConfigError(n, "allocation.method",
-                                  "the open_loop controller asks for no wrench: its "
-                                  "commands are not allocated")
+                                  f"the {spec.name} controller's commands do not all come "
+                                  "from a wrench: only pinv_clip allocates them")
+            if spec.name == "smc" and self.vehicle.tilt_max > 0.0:
+                raise ConfigError(n, "allocation.method",
+                                  "the smc controller flies a tilt-rotor with its tilts held "
+                                  "at 0, through the conventional mixer: only pinv_clip")
             self.allocation.check_hover(self.vehicle, n)
 
     # --- what the kernels take -----------------------------------------------------------

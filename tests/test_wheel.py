@@ -119,4 +119,7 @@ def test_installed_wheel_lists_runs_and_benches(installed: dict[str, Path]) -> N
     for r in (c["random_targets"], c["scenario"]):
         assert r["ratio_constrained_to_pinv_clip"] == pytest.approx(
             r["constrained_vehicle_steps_per_s"] / r["pinv_clip_vehicle_steps_per_s"])
-        assert 0.0 < r["saturated_update_share"] < 1.0
+    # the first steps toward random targets saturate (all of them in the quick run); the
+    # scenario's own target only at its start
+    assert 0.5 < c["random_targets"]["saturated_update_share"] <= 1.0
+    assert 0.0 < c["scenario"]["saturated_update_share"] < 0.5

@@ -535,22 +535,16 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
     amax = G[at(G_C + L.CM_TILT_MAX, l)]
     R = nmax * nmax
     tilt = nv == 8
-    # the pseudo-inverse solution z0 = A^+ w, and c = A^T W w
-    gscale = 0.0
+    # the pseudo-inverse solution z0 = A^+ w
     for r in range(nv):
         s = 0.0
-        s2 = 0.0
         for k in range(6):
             s += G[at(pv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
-            s2 += G[at(wv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
         G[_sc(_S_ZT + r)] = s
-        G[_sc(_S_C + r)] = s2
-        gscale = max(gscale, abs(s2))
-    # the limits, and whether A^+ w is within them
+    # whether A^+ w is within the limits (each rotor's tilt window kept for what follows):
+    # the common case returns here, before the polygons are built
     feasible = True
-    ncon = 0
     for i in range(L.NROTORS):
-        first = ncon
         if tilt:
             lo, hi = -amax, amax
             if step > 0.0:
@@ -559,27 +553,41 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
                 if lo > hi - MIN_WINDOW:          # the tilt is at or past its limit
                     hi = min(max(a, -amax + MIN_WINDOW), amax)
                     lo = hi - MIN_WINDOW
+            G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)] = lo, hi
             nl, nvv = G[_sc(_S_ZT + 2 * i)], G[_sc(_S_ZT + 2 * i + 1)]
             r2 = math.sqrt(nl * nl + nvv * nvv)
             ang = math.atan2(nl, nvv)
             feasible = feasible and r2 <= R and r2 >= rmin and lo <= ang <= hi
-            ncon = _tilt_polygon(G, ncon, i, lo, hi, R, rmin, K)
-            G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)] = lo, hi
-            tc = 0.5 * (lo + hi)
-            rs = 0.5 * (max(rmin, 0.0) + R * math.cos(0.5 * (hi - lo) / K))
-            _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * math.sin(tc),
-                         rs * math.cos(tc))
         else:
             s = G[_sc(_S_ZT + i)]
             feasible = feasible and rmin <= s <= R
-            ncon = _con(G, ncon, i, i, 1.0, 0.0, rmin, _FLOOR)
-            ncon = _con(G, ncon, i, i, -1.0, 0.0, -R, _CEIL)
-            _start_rotor(G, first, ncon, i, i, 0.5 * (rmin + R), 0.0)
     a0 = G_ALLOC
     if feasible:
         G[at(a0, l)], G[at(a0 + 1, l)] = STATUS_UNCONSTRAINED, 0.0
         G[at(a0 + 2, l)], G[at(a0 + 3, l)] = 0.0, 0.0
         return
+    # c = A^T W w, the polygons and the feasible start
+    gscale = 0.0
+    for r in range(nv):
+        s2 = 0.0
+        for k in range(6):
+            s2 += G[at(wv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
+        G[_sc(_S_C + r)] = s2
+        gscale = max(gscale, abs(s2))
+    ncon = 0
+    for i in range(L.NROTORS):
+        first = ncon
+        if tilt:
+            lo, hi = G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)]
+            ncon = _tilt_polygon(G, ncon, i, lo, hi, R, rmin, K)
+            tc = 0.5 * (lo + hi)
+            rs = 0.5 * (max(rmin, 0.0) + R * math.cos(0.5 * (hi - lo) / K))
+            _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * math.sin(tc),
+                         rs * math.cos(tc))
+        else:
+            ncon = _con(G, ncon, i, i, 1.0, 0.0, rmin, _FLOOR)
+            ncon = _con(G, ncon, i, i, -1.0, 0.0, -R, _CEIL)
+            _start_rotor(G, first, ncon, i, i, 0.5 * (rmin + R), 0.0)
     it, ok = _active_set(G, l, hv, nv, ncon, maxit, R, gscale)
     # commands, flags of the active limits, and the wrench error
     flags = int(G[at(G_CFLAGS, l)]) & FLAG_NO_THRUST

@@ -53,16 +53,15 @@ limit of ``Q`` as ``dt -> inf``), so the turbulence is stationary from ``t = 0``
 step: the discrete series has the continuous model's statistics at the samples for any
 ``dt``.
 
-**Random stream.** Each vehicle's white noise is a counter-based stream: five standard
-normal numbers per plant step from a hash (SplitMix64's finaliser, chained) of ``(seed,
-vehicle, step, draw)`` to 53-bit uniforms, paired by Box-Muller. It depends on nothing
-else, so vehicle ``b`` flies the same turbulence alone, in a batch, in any chunk of a Monte
-Carlo or a sweep: ``vehicle`` is the config's, or, when that is ``-1`` (the default), the
+**Random stream.** Each vehicle's white noise is a counter-based stream
+(``rotorlab.streams``, shared with the sensor noise): five standard normal numbers per
+plant step, draws 0 to 5 of a hash (SplitMix64's finaliser, chained) of ``(seed, vehicle,
+step)``, 53-bit uniforms paired by Box-Muller. It depends on nothing else, so vehicle
+``b`` flies the same turbulence alone, in a batch, in any chunk of a Monte Carlo or a
+sweep: ``vehicle`` is the config's, or, when that is ``-1`` (the default), the
 vehicle's index in its batch (in a Monte Carlo or sweep, in the whole study), written into
 the vehicle's parameter row when the batch is prepared (``disturbances.base.prepare_rows``).
-The uniforms are integer arithmetic, the same on every machine; the normals are plain
-floating-point arithmetic (``_log_unit``, ``sqrt`` and rotorlab's own ``sincos``), with no
-call into the C library's ``log``.
+The uniforms are integer arithmetic, the same on every machine (``rotorlab.streams``).
 
 Like every disturbance it is evaluated at the start of each plant step and held over the
 step (``disturbances.base``); absent from a vehicle's disturbances it adds nothing.
@@ -77,9 +76,9 @@ import numpy as np
 
 from .. import layout as L
 from .._jit import jit, jit_inline
-from ..elementary import sincos
 from ..errors import ConfigError
 from ..group import G_DP, G_DS, G_ROWS, W, at, load_rows
+from ..streams import SEED_MAX, normal_pair, stream_key
 from ..validation import integer, real
 from .base import DisturbanceSpec, own_slots, register_disturbance
 
@@ -89,8 +88,6 @@ ALTITUDE_MIN = 10.0 * FT
 """The specification's lowest altitude (10 ft), m: the scale lengths below it are its."""
 ALTITUDE_MAX = 1000.0 * FT
 """The top of the low-altitude model (1000 ft), m."""
-SEED_MAX = 2 ** 53
-"""Seeds and vehicle numbers are held exactly in the parameter rows up to here."""
 
 SLOTS = own_slots("dryden")
 D_SEED = SLOTS.add("seed", doc="the stream's seed")
@@ -260,61 +257,6 @@ def _prepare(own: np.ndarray, dt: float, vehicles: np.ndarray) -> None:
 
 
 @jit_inline
-def _mix(x: np.uint64) -> np.uint64:
-    """SplitMix64's finaliser (a bijection of 64-bit words)."""
-    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return x ^ (x >> np.uint64(31))
-
-
-@jit_inline
-def _uniform(key: np.uint64, j: int) -> float:
-    """Draw ``j`` of a step's key: a uniform number in (0, 1), 53 bits."""
-    h = _mix(key + np.uint64(j + 1) * np.uint64(0x9E3779B97F4A7C15))
-    return (float(h >> np.uint64(11)) + 0.5) * 1.1102230246251565e-16
-
-
-_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10   # fdlibm's
-
-
-@jit_inline
-def _log_unit(u: float) -> float:
-    """``log(u)`` for ``2^-63 <= u <= 1``, within 2 ulp of the C library's, as plain
-    arithmetic with selects (a call of ``math.log`` would keep the lane loop scalar): ``u``
-    scaled into ``[sqrt(1/2), sqrt(2))`` by powers of two, then ``2 atanh(s)``, ``s = (x -
-    1) / (x + 1)``, to the ``s^21`` term (``|s| < 0.172``: truncation below 1e-18)."""
-    e = 0.0
-    t = u * 4294967296.0
-    u, e = (t, e + 32.0) if t < 1.0 else (u, e)
-    t = u * 65536.0
-    u, e = (t, e + 16.0) if t < 1.0 else (u, e)
-    t = u * 256.0
-    u, e = (t, e + 8.0) if t < 1.0 else (u, e)
-    t = u * 16.0
-    u, e = (t, e + 4.0) if t < 1.0 else (u, e)
-    t = u * 4.0
-    u, e = (t, e + 2.0) if t < 1.0 else (u, e)
-    t = u * 2.0
-    u, e = (t, e + 1.0) if t < 1.0 else (u, e)
-    u, e = (u + u, e + 1.0) if u < 0.7071067811865476 else (u, e)
-    f = u - 1.0
-    s = f / (2.0 + f)
-    z = s * s
-    p = (((((((((z * (1.0 / 21.0) + 1.0 / 19.0) * z + 1.0 / 17.0) * z + 1.0 / 15.0) * z
-              + 1.0 / 13.0) * z + 1.0 / 11.0) * z + 1.0 / 9.0) * z + 1.0 / 7.0) * z
-          + 1.0 / 5.0) * z + 1.0 / 3.0) * z + 1.0
-    return 2.0 * s * p - e * _LN2_LO - e * _LN2_HI
-
-
-@jit_inline
-def _normal_pair(key: np.uint64, j: int) -> tuple[float, float]:
-    """Two standard normal numbers from draws ``j, j + 1`` (Box-Muller)."""
-    r = math.sqrt(-2.0 * _log_unit(_uniform(key, j)))
-    s, c = sincos(6.283185307179586 * _uniform(key, j + 1) - 3.141592653589793)
-    return r * c, r * s
-
-
-@jit_inline
 def _second(G: np.ndarray, l: int, f: int, x: int, z1: float, z2: float,
             first: bool) -> float:
     """Advance a second-order block (coefficients from row ``f``, states at ``x``) by one
@@ -341,11 +283,10 @@ def dryden_apply(t: float, G: np.ndarray, nl: int, dp: int, ds: int) -> None:
         act = G[at(dp, l)] != 0.0
         step = G[at(ds + S_STEP, l)]
         first = step == 0.0
-        key = _mix(np.uint64(G[at(dp + D_SEED, l)]) + np.uint64(0x9E3779B97F4A7C15))
-        key = _mix(_mix(key + np.uint64(G[at(dp + D_VEHICLE, l)])) + np.uint64(step))
-        z0, z1 = _normal_pair(key, 0)
-        z2, z3 = _normal_pair(key, 2)
-        z4, _z5 = _normal_pair(key, 4)
+        key = stream_key(G[at(dp + D_SEED, l)], G[at(dp + D_VEHICLE, l)], step)
+        z0, z1 = normal_pair(key, 0)
+        z2, z3 = normal_pair(key, 2)
+        z4, _z5 = normal_pair(key, 4)
         xu = G[at(ds + S_XU, l)]
         u = G[at(dp + D_U0, l)] * xu + G[at(dp + D_U0 + 1, l)] * z0
         u = G[at(dp + D_U0 + 2, l)] * z0 if first else u

@@ -85,8 +85,8 @@ def reference_problems(spec) -> list[str]:  # type: ignore[no-untyped-def]
 
 
 def disturbance_problems(specs) -> list[str]:  # type: ignore[no-untyped-def]
-    """Every disturbance's parameters at its offset in ``[0, NDP)`` and its state in
-    ``[0, NDS)``, none sharing a slot with another's, each starting with ``active``."""
+    """Every disturbance's parameters at its offset in ``[0, NDP_PLUGINS)`` (the sensors'
+    slots follow) and its state in ``[0, NDS)``, none sharing a slot with another's, each starting with ``active``."""
     specs = list(specs)
     out = []
     for s in specs:
@@ -99,7 +99,8 @@ def disturbance_problems(specs) -> list[str]:  # type: ignore[no-untyped-def]
         if s.offset < 0:
             out.append(f"disturbance {s.name}: no offset assigned")
     out += runs_problems("disturbance parameters",
-                         [(s.name, s.offset, s.slots.size) for s in specs], L.NDP)
+                         [(s.name, s.offset, s.slots.size) for s in specs],
+                         L.NDP_PLUGINS)
     out += runs_problems("disturbance state",
                          [(s.name, s.state_offset, s.state.size) for s in specs
                           if s.state is not None and s.state.size], L.NDS)

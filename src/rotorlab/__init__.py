@@ -31,6 +31,7 @@ from .params import ModelOptions, MotorParams, VehicleParams, load_preset, pack
 from .references import (REFERENCES, AttitudeSquare, Circle, Helix, MinJerk, ReferenceSpec,
                          Setpoint, register_reference)
 from .scenarios.objects import Initial, Limits, Metrics, Output, Scenario
+from .sensors import Sensors
 from .scenarios.scenario import builtin_names, load_scenario
 from .sim.batch import BatchResult, perturbed_params, random_targets, simulate_batch
 from .sim.external import Actuators, Observation, Wrench
@@ -48,7 +49,7 @@ __all__ = [
     "Helix", "Initial", "LQIConfig", "LQRConfig", "Limits", "LinearModel", "Metrics", "MinJerk",
     "ModelOptions", "MotorParams", "Observation", "OpenLoop", "OperatingPoint", "Output",
     "PIDConfig", "SE3Config", "REFERENCES", "ReferenceSpec",
-    "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Setpoint",
+    "RotorGeometry", "SMCConfig", "SMCGains", "Scenario", "ScheduledWrench", "Sensors", "Setpoint",
     "SimResult", "Status", "StudyResult", "VehicleParams", "Wrench", "animate", "builtin_names",
     "closed_loop_poles", "compare", "Comparison", "conventional_mixer", "linearize", "linearize_closed_loop",
     "load_preset", "load_scenario", "lqr_gain", "montecarlo", "pack", "pack_disturbances", "paper1_mixer",

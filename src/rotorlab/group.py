@@ -56,6 +56,12 @@ G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: y
 G_ASCR = GROUP.add("allocation_scratch", 8,
                    doc="the constrained allocation's scratch, flat over the lanes")
 G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
+G_MTRUE = GROUP.add("sensor_truth", L.NMEAS, doc="the true rigid-body state, kept while "
+                    "the controller sees the measurement (rotorlab.sensors)")
+G_MEAS = GROUP.add("measurement", L.NMEAS, doc="what the controller saw at the last update")
+G_MRING = GROUP.add("measurement_ring", (L.SENSOR_DELAY_MAX + 1) * L.NMEAS,
+                    doc="the last SENSOR_DELAY_MAX + 1 measurements, update j in slot "
+                    "j mod (SENSOR_DELAY_MAX + 1)")
 G_CHK = GROUP.add("check", doc="status code of the last check")
 G_LIVE = GROUP.add("live", doc="1 while the lane's vehicle flies, 0 once retired")
 G_STATUS = GROUP.add("status", doc="the vehicle's status code at this step")

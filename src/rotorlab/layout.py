@@ -268,7 +268,8 @@ NREC_AUX = NAUX + NALLOC
 
 # --- disturbances: parameters (NDP) and state (NDS) per vehicle; each disturbance
 # kind owns a run of slots in both, assigned in registration order ------------------------
-NDP = 80
+NDP_PLUGINS = 80
+"""Slots of the disturbance vector that the registered disturbance plug-ins share."""
 NDS = 16
 EXTERNAL = Layout("external_wrench")
 EXT_FORCE_WORLD0 = EXTERNAL.add("force_world", 3, unit="N", doc="world NED")
@@ -281,6 +282,29 @@ EXT_NONE = -0.0
 """What an external wrench slot holds with no disturbance: adding -0.0 leaves every
 number, signed zeros included, exactly as it is, so a run without disturbances is
 bit-identical to the plant without the term."""
+
+# --- sensors: what the controller sees instead of the true state (``rotorlab.sensors``);
+# their parameters are the disturbance vector's last slots, after the plug-ins' ----------
+SENSOR_PARAMS = Layout("sensor_params", start=NDP_PLUGINS)
+SP_ACTIVE = SENSOR_PARAMS.add("active", doc="1 where the controller sees measurements")
+SP_SEED = SENSOR_PARAMS.add("seed", doc="the noise stream's seed")
+SP_VEHICLE = SENSOR_PARAMS.add("vehicle", doc="the stream's vehicle number (-1 until "
+                               "prepared: the vehicle's index in its batch or study)")
+SP_DELAY = SENSOR_PARAMS.add("delay_steps", doc="control periods of delay")
+SP_STD0 = SENSOR_PARAMS.add("std", 4, names=("position_std", "velocity_std",
+                                              "attitude_std", "body_rate_std"),
+                            doc="noise standard deviations: m, m/s, rad, rad/s")
+SP_BIAS0 = SENSOR_PARAMS.add("bias", 12, doc="biases: position (m), velocity (m/s), "
+                             "attitude (rad, a body-frame rotation vector), body rates "
+                             "(rad/s), 3 each")
+NDP = SENSOR_PARAMS.size
+"""Disturbance vector length: the plug-ins' ``NDP_PLUGINS`` slots, then the sensors'."""
+NMEAS = RIGID_END
+"""What a measurement holds: the rigid-body state (``STATE`` slots ``0:RIGID_END``); the
+rotor speeds and tilts the controller reads stay true."""
+MEAS_NAMES: tuple[str, ...] = tuple(n + "_meas" for n in STATE_NAMES[:RIGID_END])
+SENSOR_DELAY_MAX = 16
+"""Longest measurement delay, control periods."""
 
 # --- what a controller outside the kernel observes beside the state ---------------------
 OBSERVATION = Layout("observation")
@@ -326,6 +350,7 @@ into SIMD instructions (several vehicles per instruction); a lone vehicle is a g
 lane, through the same code. The rows are declared in ``rotorlab.group``."""
 
 ALL_LAYOUTS: tuple[Layout, ...] = (STATE, COMMAND, PARAMS, REFERENCE, REF_PARAMS,
-                                   CONTROLLER, EXTERNAL, OBSERVATION, SUMMARY, LIMITS)
+                                   CONTROLLER, EXTERNAL, SENSOR_PARAMS, OBSERVATION,
+                                   SUMMARY, LIMITS)
 """The shared layouts (plug-ins' own slots and the group rows are declared beside their
 code); ``tests/test_layout.py`` checks every one."""

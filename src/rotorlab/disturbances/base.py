@@ -81,9 +81,9 @@ def register_disturbance(spec: DisturbanceSpec) -> DisturbanceSpec:
     if spec.slots.start != 0 or "active" not in spec.slots.regions or (
             spec.slots["active"].start != 0):
         raise ValueError(f"disturbance {spec.name}: its slots start with 'active'")
-    if end + spec.slots.size > L.NDP or send + size > L.NDS:
+    if end + spec.slots.size > L.NDP_PLUGINS or send + size > L.NDS:
         raise ValueError(f"disturbance {spec.name}: no room left in the disturbance "
-                         f"vectors ({L.NDP} parameters, {L.NDS} state slots)")
+                         f"vectors ({L.NDP_PLUGINS} parameters, {L.NDS} state slots)")
     return DISTURBANCES.register(dataclasses.replace(spec, offset=end, state_offset=send))
 
 
@@ -123,7 +123,8 @@ def pack_disturbances(configs: Any, source: str = "(python)", *,
 def prepare_rows(D: np.ndarray, dt: float, first: int = 0) -> np.ndarray:
     """A copy of the disturbance vectors ``D`` (``(B, NDP)``) completed for plant step
     ``dt`` (s) by each plug-in's ``prepare``, row ``b`` being the vehicle of index
-    ``first + b`` in its batch or study."""
+    ``first + b`` in its batch or study (also the sensors' stream vehicle number where it
+    is -1)."""
     out = np.array(D, dtype=np.float64, copy=True)
     for spec in DISTURBANCES:
         if spec.prepare is None:
@@ -134,6 +135,9 @@ def prepare_rows(D: np.ndarray, dt: float, first: int = 0) -> np.ndarray:
             own = out[rows, cols]
             spec.prepare(own, float(dt), first + rows)
             out[rows, cols] = own
+    # the sensors' noise stream (``rotorlab.sensors``), keyed as dryden's
+    rows = np.flatnonzero((out[:, L.SP_ACTIVE] != 0.0) & (out[:, L.SP_VEHICLE] < 0.0))
+    out[rows, L.SP_VEHICLE] = first + rows
     return out
 
 

@@ -33,6 +33,7 @@ from ..geometry import LAYOUTS
 from ..references.base import REFERENCES
 from . import scenario as scn
 from ..control.constrained import Allocation
+from ..sensors import Sensors
 from .objects import Initial, Limits, Metrics, Output, Scenario
 
 _TOP_DOCS = {
@@ -61,6 +62,8 @@ _TOP_DOCS = {
     "output": ("table", "", "", "what is recorded"),
     "allocation": ("table", "", "", "how the controller's wrench becomes rotor speeds and "
                    "tilts (table below)"),
+    "sensors": ("table", "", "none", "noise, bias and delay of what the controller measures "
+                "(table below)"),
 }
 """Top-level keys: (type, unit, default, description); the default ``None`` is read from
 :class:`Scenario`."""
@@ -313,7 +316,8 @@ def sections() -> list[Section]:
     out += list(_typed_sections("reference", REFERENCES, False, examples))
     out += list(_typed_sections("disturbances", DISTURBANCES, True, examples))
     for cls, title in ((Initial, "[initial]"), (Limits, "[limits]"), (Metrics, "[metrics]"),
-                       (Output, "[output]"), (Allocation, "[allocation]")):
+                       (Output, "[output]"), (Allocation, "[allocation]"),
+                       (Sensors, "[sensors]")):
         out.append(Section(title, (cls.__doc__ or "").strip().split("\n\n")[0].replace(
             "\n", " "), tuple(config_keys(cls))))
     return out

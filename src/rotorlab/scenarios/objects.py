@@ -25,6 +25,7 @@ from ..errors import ConfigError
 from ..params import ModelOptions, VehicleParams, pack
 from ..references.base import ReferenceSpec
 from ..references.base import spec_of as reference_spec
+from ..sensors import Sensors
 from ..validation import choice, is_number, real, vector
 
 
@@ -233,6 +234,8 @@ class Scenario:
         allocation: how the controller's wrench becomes commands
             (``control.constrained.Allocation``: ``pinv_clip``, the default, or
             ``constrained``).
+        sensors: what the controller measures (``rotorlab.sensors.Sensors``: noise, bias,
+            delay; the default measures the truth).
         name, description, notes: identification.
         vehicle_source: the preset the vehicle came from (a name or a path; empty for a
             vehicle built in Python), for writing ``scenario.toml``.
@@ -251,6 +254,7 @@ class Scenario:
     metrics: Metrics = field(default_factory=Metrics)
     output: Output = field(default_factory=Output)
     allocation: Allocation = field(default_factory=Allocation)
+    sensors: Sensors = field(default_factory=Sensors)
     name: str = "custom"
     description: str = ""
     notes: str = ""
@@ -260,7 +264,8 @@ class Scenario:
         n = "Scenario"
         for k, cls in (("vehicle", VehicleParams), ("model", ModelOptions),
                        ("initial", Initial), ("limits", Limits), ("metrics", Metrics),
-                       ("output", Output), ("allocation", Allocation)):
+                       ("output", Output), ("allocation", Allocation),
+                       ("sensors", Sensors)):
             if not isinstance(getattr(self, k), cls):
                 raise ConfigError(n, k, f"must be a {cls.__name__}, got "
                                   f"{type(getattr(self, k)).__name__}")
@@ -311,6 +316,12 @@ class Scenario:
                                   "the smc controller flies a tilt-rotor with its tilts held "
                                   "at 0, through the conventional mixer: only pinv_clip")
             self.allocation.check_hover(self.vehicle, n)
+        if self.sensors.active and spec.name in ("open_loop", "external"):
+            raise ConfigError(n, "sensors", f"the {spec.name} controller does not read the "
+                              "state in the compiled loop (" + (
+                                  "it plays its commands" if spec.name == "open_loop" else
+                                  "a Python controller observes the true state") +
+                              "): sensors apply to the compiled feedback controllers only")
 
     # --- what the kernels take -----------------------------------------------------------
     @property
@@ -352,8 +363,11 @@ class Scenario:
 
     @property
     def disturbance_params(self) -> np.ndarray:
-        """The disturbances' parameter vector (``layout.NDP``)."""
-        return pack_disturbances(self.disturbances)
+        """The disturbances' parameter vector (``layout.NDP``), the sensors' slots
+        (``layout.SENSOR_PARAMS``) last."""
+        D = pack_disturbances(self.disturbances)
+        self.sensors.pack(D)
+        return D
 
     def controller_vector(self, P: np.ndarray | None = None) -> np.ndarray:
         """The controller vector designed for plant parameters ``P`` (default: the

@@ -28,11 +28,12 @@ from ..params import (ModelOptions, VehicleParams, check_keys, check_nesting, ch
                       parse_toml, preset_dict,
                       read_toml, vehicle_from_dict, vehicle_to_dict)
 from ..references.base import REFERENCES
+from ..sensors import Sensors
 from .objects import MAX_COUNT, Initial, Limits, Metrics, Output, Scenario
 
 _TOP = ("name", "description", "base", "vehicle", "duration", "dt", "control_rate",
         "vehicle_overrides", "model", "controller", "reference", "disturbances", "initial",
-        "limits", "metrics", "output", "allocation", "notes")
+        "limits", "metrics", "output", "allocation", "sensors", "notes")
 _VEH_OVERRIDE = ("mass", "g", "ixx", "iyy", "izz", "k_f", "k_m", "j_rotor", "j_tilt",
                  "arm_length", "rotor_speed_max", "tilt_max_deg", "tilt_rate_max",
                  "rotor_tau", "servo_tau", "servo_wn", "servo_zeta")
@@ -318,6 +319,7 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
         "output.": cfg.from_table(Output, _table(src, raw, "output"), src, "output."),
         "allocation.": cfg.from_table(Allocation, _table(src, raw, "allocation"), src,
                                       "allocation."),
+        "sensors.": cfg.from_table(Sensors, _table(src, raw, "sensors"), src, "sensors."),
     }
     disturbances = _disturbances(raw, src)
     for i, d in enumerate(disturbances):
@@ -329,7 +331,7 @@ def resolve(raw: dict[str, Any], src: str) -> Scenario:
             vehicle=vehicle, model=model, controller=controller, reference=reference,
             disturbances=disturbances, initial=parts["initial."], limits=parts["limits."],
             metrics=parts["metrics."], output=parts["output."],
-            allocation=parts["allocation."], **timing,
+            allocation=parts["allocation."], sensors=parts["sensors."], **timing,
             name=str(raw["name"]), description=str(raw.get("description", "")),
             notes=str(raw.get("notes", "")), vehicle_source=preset)
     except ConfigError as e:
@@ -373,6 +375,8 @@ def resolved_tables(sc: Scenario) -> dict[str, Any]:
     d["metrics"] = cfg.to_table(sc.metrics)
     d["output"] = {"sample_period": sc.sample_period}
     d["allocation"] = cfg.to_table(sc.allocation)
+    if sc.sensors != Sensors():
+        d["sensors"] = cfg.to_table(sc.sensors)
     return d
 
 

@@ -9,6 +9,7 @@ step of every vehicle.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping
@@ -102,6 +103,48 @@ def _check_states(X: np.ndarray, P: np.ndarray) -> None:
                               f"{np.array2string(X[i, sl], precision=6)}")
 
 
+def _sensor_rows(sc: Scenario, D: np.ndarray) -> None:
+    """The sensor slots (``layout.SENSOR_PARAMS``) of the disturbance vectors a user gave:
+    the scenario's sensors where the rows leave them zero; rows that give their own (a
+    batch of per-vehicle sensors) are checked as ``Sensors`` checks itself, and may not
+    meet the scenario's own sensors (one of the two would be ignored)."""
+    from ..sensors import CHANNELS, Sensors
+
+    own = D[:, L.NDP_PLUGINS:]
+    given = np.flatnonzero(np.any(own != 0.0, axis=1))
+    if len(given) and sc.sensors.active:
+        raise ConfigError(_SRC, f"disturbances[{given[0]}, sensors]",
+                          "gives its own sensor slots and the scenario has sensors too: "
+                          "give them in one place")
+    if not len(given):
+        D[:, L.NDP_PLUGINS:] = sc.disturbance_params[L.NDP_PLUGINS:]
+        return
+    rows, first = np.unique(own[given], axis=0, return_index=True)
+    for row, i in zip(rows, given[first]):
+        d = np.zeros(L.NDP)
+        d[L.NDP_PLUGINS:] = row
+        std, bias = d[L.SP_STD0:L.SP_STD0 + 4], d[L.SP_BIAS0:L.SP_BIAS0 + 12]
+        vals = {c + "_std": std[j] for j, c in enumerate(CHANNELS)}
+        vals.update({c + "_bias": tuple(bias[3 * j:3 * j + 3])
+                     for j, c in enumerate(CHANNELS)})
+        try:
+            for k, slot in (("delay_steps", L.SP_DELAY), ("seed", L.SP_SEED),
+                            ("vehicle", L.SP_VEHICLE)):
+                if d[slot] != round(d[slot]):
+                    raise ConfigError("Sensors", k, f"must be a whole number, got {d[slot]!r}")
+                vals[k] = int(d[slot])
+            s = Sensors(**vals)
+        except ConfigError as e:
+            raise ConfigError(_SRC, f"disturbances[{i}, sensors.{e.key}]", e.problem) from None
+        if d[L.SP_ACTIVE] != 1.0 or not s.active:
+            raise ConfigError(_SRC, f"disturbances[{i}, sensors.active]",
+                              "the sensor slots must be Sensors.pack's (active 1)")
+        try:                    # what the scenario refuses with sensors of its own
+            dataclasses.replace(sc, sensors=s)
+        except ConfigError as e:
+            raise ConfigError(_SRC, f"disturbances[{i}, {e.key}]", e.problem) from None
+
+
 def check_vehicles(X: np.ndarray, P: np.ndarray) -> None:
     """Each vehicle's packed parameters (row of ``P``) as ``VehicleParams`` requires them,
     and its initial state (row of ``X``) within its own limits; a ``ConfigError``
@@ -140,6 +183,8 @@ class PreparedBatch:
         rec_u = np.zeros((n, cap, L.NU))
         rec_r = np.zeros((n, cap, L.NR))
         rec_aux = np.zeros((n, cap, L.NREC_AUX))
+        sensing = self.D is not None and bool(np.any(self.D[:, L.SP_ACTIVE] != 0.0))
+        rec_m = np.zeros((n, cap if sensing else 0, L.NMEAS))
         summary = np.zeros((n, NSUM))
         status = np.zeros(n, dtype=np.int64)
         steps = np.zeros(n, dtype=np.int64)
@@ -165,7 +210,7 @@ class PreparedBatch:
                               self.ref_kind, self.R[a:b], self.dt, self.n_steps,
                               self.control_every, self.sample_every, self.limits,
                               *(r[a:b] for r in recs), summary[a:b], status[a:b],
-                              steps[a:b], n_rec[a:b], D=D[a:b])
+                              steps[a:b], n_rec[a:b], D=D[a:b], rec_m=rec_m[a:b])
                     if show is not None:
                         show(b)
         spec = list(CONTROLLERS)[self.ctrl_kind]
@@ -185,6 +230,9 @@ class PreparedBatch:
                 rec[unrecorded] = np.nan
                 recs.append(rec)
             out.x, out.u, out.r, out.aux = recs
+            if sensing:
+                out.measured = rec_m[:, :m]
+                out.measured[unrecorded] = np.nan
             out.n_recorded = n_rec
             # a failed vehicle's last sample is its failing state, at its failing step
             times = np.where(unrecorded, np.nan, out.t[None, :])
@@ -223,6 +271,8 @@ def prepare_batch(scenario: Any, n: int | None = None, *, controller: Any = None
     if references is None and x0 is not None:   # a shaped setpoint starts at each vehicle
         _pack_starts(sc, R, X[:, L.PX:L.PX + 3], _euler_of(X[:, L.QW:L.QZ + 1]))
     D = _rows(disturbances, sc.disturbance_params, n, L.NDP, "disturbances", allow_inf=True)
+    if disturbances is not None:
+        _sensor_rows(sc, D)
     D = prepare_rows(D, sc.dt, V.integer(_SRC, "first_vehicle", first_vehicle, nonneg=True))
     check_vehicles(X, P)
     if redesign:

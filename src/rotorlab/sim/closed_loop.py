@@ -32,14 +32,15 @@ from ..control.base import CONTROLLERS
 from ..elementary import atan2
 from ..frames import euler_quat_components
 from ..group import (G_ALLOC, G_AUX, G_C, G_CACHE, G_CFLAGS, G_CHK, G_CIN, G_CS, G_DP, G_DS, G_EXT,
-                     G_K1, G_K2, G_K3, G_K4, G_LIVE, G_OBS, G_P, G_R, G_ROWS, G_RP, G_STATUS,
-                     G_SUM, G_T, G_TRIG, G_U, G_W, G_X, at, load_rows, store_rows)
+                     G_K1, G_K2, G_K3, G_K4, G_LIVE, G_MEAS, G_OBS, G_P, G_R, G_ROWS, G_RP,
+                     G_STATUS, G_SUM, G_T, G_TRIG, G_U, G_W, G_X, at, load_rows, store_rows)
 from ..layout import (LIM_FLIP_COS, LIM_GROUND_Z, LIM_OVERSPEED_FAILS, LIM_POS_ERR_SQ,
                       LIM_SPEED_SQ, LIM_SUMMARY_EVERY, NLIM, NSUM,
                       S_ATT_MAX, S_ATT_SQ, S_FLAGS, S_POS_MAX, S_POS_SQ, S_ROTOR_MAX,
                       S_SAMPLES, S_SATURATED, S_TILT_MAX)
 from ..models.dynamics import attitude_state
 from ..references import REFERENCES
+from ..sensors import measure, restore, sensors_on
 from .dispatch import (call_keyed, control_step, disturbance_step, kernel_key,
                        reference_step)
 from .integrate import group_flags, rk4_group
@@ -194,7 +195,7 @@ def _check_command(G: np.ndarray, nl: int) -> None:
 
 @jit_inline
 def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.ndarray,
-            rec_r: np.ndarray, rec_aux: np.ndarray) -> None:
+            rec_r: np.ndarray, rec_aux: np.ndarray, rec_m: np.ndarray) -> None:
     for i in range(L.NX):
         rec_x[b, n, i] = G[at(G_X + i, l)]
     for i in range(L.NU):
@@ -203,6 +204,9 @@ def _record(G: np.ndarray, l: int, b: int, n: int, rec_x: np.ndarray, rec_u: np.
         rec_r[b, n, i] = G[at(G_R + i, l)]
     for i in range(L.NREC_AUX):             # G_AUX, then G_ALLOC
         rec_aux[b, n, i] = G[at(G_AUX + i, l)]
+    if rec_m.shape[1] > 0:                  # what the controller saw (sensors)
+        for i in range(L.NMEAS):
+            rec_m[b, n, i] = G[at(G_MEAS + i, l)]
 
 
 @jit_inline
@@ -228,8 +232,9 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
               dt: float,
               k0: int, n_steps: int, last: bool, ctrl_every: int, rec_every: int,
               limits: np.ndarray, X: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
-              rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
-              status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> int:
+              rec_r: np.ndarray, rec_aux: np.ndarray, rec_m: np.ndarray,
+              summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+              n_rec: np.ndarray) -> int:
     """Steps ``k0 .. n_steps`` of the vehicles ``b0 .. b0 + nl`` in lanes ``0:nl`` of group
     array ``G`` (``new_group``); returns the step reached. ``key`` is
     ``dispatch.kernel_key()`` (the registered plug-ins); ``ctrl_kind`` and ``ref_kind`` the
@@ -237,7 +242,9 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
 
     Samples ``k = 0, rec_every, 2 rec_every, ...`` (time ``k dt``) go into ``rec_*[b]``
     (``rec_every = 0``: record nothing; at most ``rec_x.shape[1]`` per vehicle, counted in
-    ``n_rec[b]``); at a failure the failing state is recorded too. A sample is taken after
+    ``n_rec[b]``); at a failure the failing state is recorded too. ``rec_m[b]`` receives
+    what the controller saw at the last update (``sensors``), unless its sample axis is
+    empty. A sample is taken after
     the controller update of its step. Resumable: ``G`` keeps everything between calls, so
     a run may be cut into segments; the sample at a segment's end ``n_steps`` is taken by
     the next segment, at its ``k0``, and only the run's ``last`` segment records its end and
@@ -252,6 +259,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
     pos_err_sq, speed_sq = limits[LIM_POS_ERR_SQ], limits[LIM_SPEED_SQ]
     ground_z = limits[LIM_GROUND_Z]
     frozen, small = group_flags(G, nl, G_P)
+    sensing = sensors_on(G, nl)
     live = 0
     for l in range(nl):
         live += int(G[at(G_LIVE, l)])
@@ -265,7 +273,11 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
                 reference_step(key, ref_kind, t, G, l, G_RP, G_R)
         failing = False
         if do_ctrl:
+            if sensing:
+                measure(G, nl, k, ctrl_every)
             control_step(key, ctrl_kind, G, nl)
+            if sensing:
+                restore(G, nl)
             _check_command(G, nl)
             for l in range(nl):
                 code = STATUS_OK
@@ -289,7 +301,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
                 b = b0 + l
                 if G[at(G_LIVE, l)] != 0.0 and n_rec[b] < cap and (
                         do_rec or G[at(G_STATUS, l)] != STATUS_OK):
-                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
+                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux, rec_m)
                     n_rec[b] += 1
         if failing:
             for l in range(nl):
@@ -309,7 +321,7 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
                 G[at(G_STATUS, l)] = G[at(G_CHK, l)]
                 if n_rec[b] < cap:
                     reference_step(key, ref_kind, k * dt, G, l, G_RP, G_R)
-                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux)
+                    _record(G, l, b, n_rec[b], rec_x, rec_u, rec_r, rec_aux, rec_m)
                     n_rec[b] += 1
                 _retire(G, l, b, k, X, summary, status, steps, True)
                 live -= 1
@@ -355,8 +367,9 @@ def _run_group_of(g: int, G: np.ndarray, X: np.ndarray, P: np.ndarray, key: str,
                   ctrl_kind: int, C: np.ndarray, ref_kind: int, Rp: np.ndarray,
                   D: np.ndarray, dt: float, n_steps: int, ctrl_every: int, rec_every: int,
                   limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
-                  rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
-                  status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
+                  rec_r: np.ndarray, rec_aux: np.ndarray, rec_m: np.ndarray,
+                  summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                  n_rec: np.ndarray) -> None:
     # group g of the batch, flown in the thread's own group array G
     b0 = g * W
     nl = min(W, X.shape[0] - b0)
@@ -364,17 +377,18 @@ def _run_group_of(g: int, G: np.ndarray, X: np.ndarray, P: np.ndarray, key: str,
     for l in range(nl):
         n_rec[b0 + l] = 0
     run_group(G, nl, b0, key, ctrl_kind, ref_kind, dt, 0, n_steps, True, ctrl_every,
-              rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary, status, steps,
-              n_rec)
+              rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, rec_m, summary, status,
+              steps, n_rec)
 
 
 def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarray,
                        D: np.ndarray, limits: np.ndarray, rec_x: np.ndarray,
                        rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
                        summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
-                       n_rec: np.ndarray) -> None:
+                       n_rec: np.ndarray, rec_m: np.ndarray | None = None) -> None:
     """Raise ``ValueError`` unless the batch arrays have the shapes and types the kernels
-    assume (they do no bounds checking)."""
+    assume (they do no bounds checking); ``rec_m`` (the measurements, ``(B, cap, NMEAS)``)
+    may have an empty sample axis."""
     n = X.shape[0]
     want = {"X": (X, (n, L.NX)), "P": (P, (n, L.NP)), "C": (C, (n, L.NC)),
             "Rp": (Rp, (n, L.NRP)), "D": (D, (n, L.NDP)), "limits": (limits, (NLIM,)),
@@ -382,6 +396,9 @@ def check_batch_arrays(X: np.ndarray, P: np.ndarray, C: np.ndarray, Rp: np.ndarr
     cap = rec_x.shape[1] if rec_x.ndim == 3 else -1
     want.update({"rec_x": (rec_x, (n, cap, L.NX)), "rec_u": (rec_u, (n, cap, L.NU)),
                  "rec_r": (rec_r, (n, cap, L.NR)), "rec_aux": (rec_aux, (n, cap, L.NREC_AUX))})
+    if rec_m is not None:
+        want["rec_m"] = (rec_m, (n, cap if rec_m.ndim == 3 and rec_m.shape[1] else 0,
+                                 L.NMEAS))
     for name, (a, shape) in want.items():
         if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
             raise ValueError(f"{name} must be a C-contiguous float64 array of shape {shape}, "
@@ -396,9 +413,9 @@ def _run_batch_parallel(X: np.ndarray, P: np.ndarray, key: str, ctrl_kind: int,
                         C: np.ndarray, ref_kind: int, Rp: np.ndarray, D: np.ndarray,
                         dt: float, n_steps: int, ctrl_every: int, rec_every: int,
                         limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray,
-                        rec_r: np.ndarray, rec_aux: np.ndarray, summary: np.ndarray,
-                        status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray,
-                        n_workers: int) -> None:
+                        rec_r: np.ndarray, rec_aux: np.ndarray, rec_m: np.ndarray,
+                        summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
+                        n_rec: np.ndarray, n_workers: int) -> None:
     # worker t flies groups t, t + n_workers, ... in one group array of its own (memory
     # stays bounded whatever the batch size)
     numba.literally(key)
@@ -408,7 +425,7 @@ def _run_batch_parallel(X: np.ndarray, P: np.ndarray, key: str, ctrl_kind: int,
         for g in range(t, n_groups, n_workers):
             _run_group_of(g, G, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
                           ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
-                          summary, status, steps, n_rec)
+                          rec_m, summary, status, steps, n_rec)
 
 
 @jit_alloc
@@ -416,14 +433,14 @@ def _run_batch_serial(X: np.ndarray, P: np.ndarray, key: str, ctrl_kind: int, C:
                       ref_kind: int, Rp: np.ndarray, D: np.ndarray, dt: float, n_steps: int,
                       ctrl_every: int, rec_every: int, limits: np.ndarray,
                       rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                      rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-                      steps: np.ndarray, n_rec: np.ndarray) -> None:
+                      rec_aux: np.ndarray, rec_m: np.ndarray, summary: np.ndarray,
+                      status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
     numba.literally(key)
     G = np.empty(G_ROWS * W)
     for g in range((X.shape[0] + W - 1) // W):
         _run_group_of(g, G, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt, n_steps,
-                      ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux, summary,
-                      status, steps, n_rec)
+                      ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux, rec_m,
+                      summary, status, steps, n_rec)
 
 
 def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_kind: int,
@@ -431,7 +448,7 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
               limits: np.ndarray, rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
               rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
               steps: np.ndarray, n_rec: np.ndarray, parallel: bool = True,
-              D: np.ndarray | None = None) -> None:
+              D: np.ndarray | None = None, rec_m: np.ndarray | None = None) -> None:
     """Simulate every row of ``X`` (changed in place to the final states), groups of
     ``layout.LANES`` vehicles shared out among numba's threads (``parallel=False``, or a
     single group: on the calling thread; for a single group, handing the work to a worker
@@ -440,13 +457,16 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
 
     Per-vehicle arrays have a leading batch axis; ``rec_*`` may have a zero-length sample
     axis to keep only ``summary`` and the final states. ``D``: disturbance parameters
-    ``(B, NDP)`` (default: none). ``summary`` is accumulated from zero; ``status``,
-    ``steps`` and ``n_rec`` are written.
+    ``(B, NDP)`` (default: none). ``rec_m``: ``(B, cap, NMEAS)`` samples of what the
+    controller saw (``sensors``; default: not recorded). ``summary`` is accumulated from
+    zero; ``status``, ``steps`` and ``n_rec`` are written.
     """
     if D is None:
         D = np.zeros((X.shape[0], L.NDP))
+    if rec_m is None:
+        rec_m = np.zeros((X.shape[0], 0, L.NMEAS))
     check_batch_arrays(X, P, C, Rp, D, limits, rec_x, rec_u, rec_r, rec_aux, summary,
-                       status, steps, n_rec)
+                       status, steps, n_rec, rec_m)
     if ctrl_every < 1 or rec_every < 0 or n_steps < 0:
         raise ValueError("ctrl_every must be >= 1, rec_every >= 0 and n_steps >= 0")
     summary[:] = 0.0
@@ -455,11 +475,11 @@ def run_batch(X: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray, ref_k
     if parallel and n_workers > 1:
         call_keyed(_run_batch_parallel, key, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt,
                    n_steps, ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
-                   summary, status, steps, n_rec, n_workers)
+                   rec_m, summary, status, steps, n_rec, n_workers)
     else:
         call_keyed(_run_batch_serial, key, X, P, key, ctrl_kind, C, ref_kind, Rp, D, dt,
                    n_steps, ctrl_every, rec_every, limits, rec_x, rec_u, rec_r, rec_aux,
-                   summary, status, steps, n_rec)
+                   rec_m, summary, status, steps, n_rec)
 
 
 def run_closed_loop(x: np.ndarray, P: np.ndarray, ctrl_kind: int, C: np.ndarray,
@@ -506,8 +526,8 @@ def advance_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: int,
                    ref_kind: int, dt: float, k0: int, k1: int, last: bool, ctrl_every: int,
                    rec_every: int, limits: np.ndarray, X: np.ndarray, rec_x: np.ndarray,
                    rec_u: np.ndarray, rec_r: np.ndarray, rec_aux: np.ndarray,
-                   summary: np.ndarray, status: np.ndarray, steps: np.ndarray,
-                   n_rec: np.ndarray) -> None:
+                   rec_m: np.ndarray, summary: np.ndarray, status: np.ndarray,
+                   steps: np.ndarray, n_rec: np.ndarray) -> None:
     """Steps ``k0 .. k1`` of every group array ``Gs[g]`` (``nls[g]`` vehicles, batch
     indices from ``g * LANES``), the groups shared out among numba's threads; each group
     as ``run_group`` (``last``: ``k1`` ends the run). ``advance_groups_serial`` is the same
@@ -516,8 +536,8 @@ def advance_groups(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: int,
     numba.literally(key)
     for g in numba.prange(Gs.shape[0]):
         run_group(Gs[g], nls[g], g * W, key, ctrl_kind, ref_kind, dt, k0, k1, last,
-                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary,
-                  status, steps, n_rec)
+                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, rec_m,
+                  summary, status, steps, n_rec)
 
 
 @jit
@@ -525,14 +545,14 @@ def advance_groups_serial(Gs: np.ndarray, nls: np.ndarray, key: str, ctrl_kind: 
                           ref_kind: int, dt: float, k0: int, k1: int, last: bool,
                           ctrl_every: int, rec_every: int, limits: np.ndarray, X: np.ndarray,
                           rec_x: np.ndarray, rec_u: np.ndarray, rec_r: np.ndarray,
-                          rec_aux: np.ndarray, summary: np.ndarray, status: np.ndarray,
-                          steps: np.ndarray, n_rec: np.ndarray) -> None:
+                          rec_aux: np.ndarray, rec_m: np.ndarray, summary: np.ndarray,
+                          status: np.ndarray, steps: np.ndarray, n_rec: np.ndarray) -> None:
     """``advance_groups`` on the calling thread."""
     numba.literally(key)
     for g in range(Gs.shape[0]):
         run_group(Gs[g], nls[g], g * W, key, ctrl_kind, ref_kind, dt, k0, k1, last,
-                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, summary,
-                  status, steps, n_rec)
+                  ctrl_every, rec_every, limits, X, rec_x, rec_u, rec_r, rec_aux, rec_m,
+                  summary, status, steps, n_rec)
 
 
 @jit

@@ -272,6 +272,7 @@ class Stepper:
         self.limits, self.rec_every = limits, rec_every
         self.rec = rec if rec is not None else tuple(
             np.zeros((n, 0, m)) for m in (L.NX, L.NU, L.NR, L.NREC_AUX))
+        self._rec_m = np.zeros((n, 0, L.NMEAS))   # no sensors outside the kernel
         self.summary = summary if summary is not None else np.zeros((n, L.NSUM))
         self.status = status if status is not None else np.zeros(n, dtype=np.int64)
         self.steps = steps if steps is not None else np.zeros(n, dtype=np.int64)
@@ -302,8 +303,8 @@ class Stepper:
         ``k1`` ends the run (the vehicles still flying are retired)."""
         call_keyed(self._advance, self.key, self.ga.Gs, self.ga.nls, self.key, self.code,
                    self.ref_kind, self.dt, k0, k1, last, self.ctrl_every, self.rec_every,
-                   self.limits, self.X, *self.rec, self.summary, self.status, self.steps,
-                   self.n_rec)
+                   self.limits, self.X, *self.rec, self._rec_m, self.summary, self.status,
+                   self.steps, self.n_rec)
 
     def live(self) -> np.ndarray:
         """``(n,)`` bool: the vehicles still flying (a failed one is retired, its final

@@ -290,6 +290,9 @@ class SimResult(Recordings):
         aux_names: names of the ``aux`` columns (the controller's ``NAUX`` alone are
             followed by ``layout.ALLOC_NAMES``; default: ``aux_names_for`` the scenario's
             ``controller_kind``).
+        measured: with sensors (``Scenario.sensors``), what the controller saw at the last
+            update before each sample ``(n, NMEAS)`` (``layout.MEAS_NAMES``: position,
+            velocity, quaternion, body rates); ``x`` stays the truth. ``None`` without.
     """
 
     t: np.ndarray
@@ -303,6 +306,7 @@ class SimResult(Recordings):
     steps: int
     summary: np.ndarray = field(repr=False)
     aux_names: tuple[str, ...] = None  # type: ignore[assignment]  # filled in __post_init__
+    measured: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.aux_names is None:
@@ -333,6 +337,22 @@ class SimResult(Recordings):
         table = np.column_stack([
             self.t, self.position, self.euler, self.velocity, self.body_rates,
             self.quaternion, self.x[:, L.ROTOR0:], self.u, self.r, self.aux])
+        return names, table
+
+    def measured_columns(self) -> tuple[list[str], np.ndarray] | None:
+        """Column names and the table written to ``measured.csv`` (``None`` without
+        sensors): ``t`` (s), then what the controller saw, as ``columns()`` orders the true
+        state (position, Euler angles, velocity, body rates, quaternion), each name with
+        ``_meas``."""
+        if self.measured is None:
+            return None
+        m = self.measured
+        S = L.STATE_NAMES
+        names = ["t"] + [n + "_meas" for n in (list(S[_POS]) + list(EULER_NAMES)
+                                                 + list(S[_VEL]) + list(S[_OMEGA])
+                                                 + list(S[_QUAT]))]
+        table = np.column_stack([self.t, m[:, _POS], _euler_of(m[:, _QUAT]), m[:, _VEL],
+                                 m[:, _OMEGA], m[:, _QUAT]])
         return names, table
 
     def to_pandas(self) -> Any:
@@ -391,6 +411,9 @@ class BatchResult(Recordings):
         final_reference: ``(B, NR)`` the reference each vehicle had at its last step
             (``layout.REFERENCE_NAMES``).
         aux_names: names of the ``aux`` columns (``aux_names_for`` the controller).
+        measured: with sensors and ``record="full"``, ``(B, n, NMEAS)`` what each
+            controller saw (``SimResult.measured``), NaN beyond ``n_recorded``; else
+            ``None``.
     """
 
     final_state: np.ndarray
@@ -407,6 +430,7 @@ class BatchResult(Recordings):
     references: np.ndarray | None = None
     final_reference: np.ndarray | None = None
     aux_names: tuple[str, ...] = tuple(f"aux{i + 1}" for i in range(L.NAUX)) + L.ALLOC_NAMES
+    measured: np.ndarray | None = None
 
     def _recording(self, name: str) -> np.ndarray:
         a = getattr(self, name)

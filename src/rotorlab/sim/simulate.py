@@ -142,12 +142,13 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
     Rp = sc.reference_params[None]
     D = prepare_rows(sc.disturbance_params[None], sc.dt)
     rec = tuple(np.zeros((1, cap, m)) for m in (L.NX, L.NU, L.NR, L.NREC_AUX))
+    rec_m = np.zeros((1, cap if sc.sensors.active else 0, L.NMEAS))
     limits = limits_vector(sc)
     summary = np.zeros((1, NSUM))
     status = np.zeros(1, dtype=np.int64)
     steps = np.zeros(1, dtype=np.int64)
     n_rec = np.zeros(1, dtype=np.int64)
-    check_batch_arrays(X, P, C, Rp, D, limits, *rec, summary, status, steps, n_rec)
+    check_batch_arrays(X, P, C, Rp, D, limits, *rec, summary, status, steps, n_rec, rec_m)
     with progress_bar(n_steps, sc.name, "step", progress) as show:
         if fn is not None:
             fly_external(fn, X, P, C, Rp, D, ref_kind, sc.dt, n_steps, sc.control_every,
@@ -166,7 +167,7 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
                 end = min(k + chunk, n_steps)
                 k = call_keyed(run_group, key, G, 1, 0, key, kind, ref_kind, sc.dt, k, end,
                                end == n_steps, sc.control_every, sc.sample_every, limits, X,
-                               *rec, summary, status, steps, n_rec)
+                               *rec, rec_m, summary, status, steps, n_rec)
                 if show is not None:
                     show(k)
                 if status[0] != 0 or k >= n_steps:
@@ -183,4 +184,4 @@ def simulate(first: Any, controller: Any = None, reference: Any = None, *,
     rx, ru, rr, ra = rec
     return SimResult(t=t, x=rx[0, :n], u=ru[0, :n], r=rr[0, :n], aux=ra[0, :n],
                      status=status_, message=message, scenario=sc, steps=k,
-                     summary=summary[0])
+                     summary=summary[0], measured=rec_m[0, :n] if rec_m.shape[1] else None)

@@ -1,4 +1,5 @@
-"""Writing a run's files: ``trajectory.csv``, ``metrics.json``, ``scenario.toml``, figures.
+"""Writing a run's files: ``trajectory.csv`` (and, with sensors, ``measured.csv``: what the
+controller saw), ``metrics.json``, ``scenario.toml``, figures.
 
 A run's files are one set, replaced as a whole: they are written into a temporary folder
 beside the output folder (``.NAME.tmp-XXXXXXXX`` in the same parent), which then takes the
@@ -46,6 +47,10 @@ TABLE_FILES = tuple(f"trajectory.{fmt}" for fmt in FORMATS)
 """The trajectory in each format ``--formats`` can ask for: a run's own files too, so that a
 later run into the folder, in whatever formats, replaces them with the rest."""
 
+MEASURED_FILES = tuple(f"measured.{fmt}" for fmt in FORMATS)
+"""What the controller saw, in each format, beside the trajectory of a run with sensors
+(``SimResult.measured_columns``)."""
+
 STUDY_FILES = (("summary.json", "comparison.csv", "comparison.md")
                + tuple(f"vehicles.{fmt}" for fmt in FORMATS))
 """The files of a Monte Carlo or sweep folder (``rotorlab.studies``; figures are ``*.png``
@@ -68,6 +73,7 @@ _TEMP = re.compile(r"\.(?P<name>.+)\.(?P<kind>tmp|old)-[0-9a-f]{8}")
 
 def _is_output_file(entry: os.DirEntry[str]) -> bool:
     return ((entry.name in OUTPUT_FILES or entry.name in TABLE_FILES
+             or entry.name in MEASURED_FILES
              or entry.name in DERIVED_FILES or entry.name in STUDY_FILES
              or entry.name.endswith(".png"))
             and entry.is_file(follow_symlinks=False))
@@ -363,6 +369,10 @@ def _write_files(result: Any, out_dir: str, plots: bool,
     names, table = result.columns()
     tables = [write_table(names, table, os.path.join(out_dir, "trajectory"), f)
               for f in formats]
+    measured = result.measured_columns()
+    if measured is not None:      # what the controller saw, beside the truth
+        tables += [write_table(*measured, os.path.join(out_dir, "measured"), f)
+                   for f in formats]
     metrics = compute_metrics(result)
     metrics_path = os.path.join(out_dir, "metrics.json")
     with open(metrics_path, "w", encoding="utf-8") as f:

@@ -62,8 +62,9 @@ CHANNELS = ("position", "velocity", "attitude", "body_rate")
 
 @dataclass(frozen=True, kw_only=True)
 class Sensors:
-    """What the controller measures (module docstring): noise, bias and delay of the
-    rigid-body state it sees. The default measures the truth (no sensors).
+    """Noise, bias and delay of the rigid-body state the controller sees (default: none).
+
+    The model is the module docstring's; the default measures the truth (no sensors).
 
     Attributes:
         position_std: standard deviation of the position noise, m, per axis (world NED).
@@ -149,10 +150,11 @@ def sensors_on(G: np.ndarray, nl: int) -> bool:
 
 
 @jit_inline
-def _measure_lane(G: np.ndarray, l: int, k: int, j: int) -> None:
+def _draw_lane(G: np.ndarray, l: int, k: int, w: int) -> None:
+    """Lane ``l``'s measurement of this update into the ring rows from ``w``: the truth
+    plus bias plus noise (no branch and the same rows for every lane, so that a loop of it
+    over the lanes vectorises)."""
     p = G_DP
-    for i in range(L.NMEAS):
-        G[at(G_MTRUE + i, l)] = G[at(G_X + i, l)]
     key = stream_key(G[at(p + L.SP_SEED, l)], G[at(p + L.SP_VEHICLE, l)], float(k))
     z0, z1 = normal_pair(key, SENSOR_DRAW0)
     z2, z3 = normal_pair(key, SENSOR_DRAW0 + 2)
@@ -163,7 +165,6 @@ def _measure_lane(G: np.ndarray, l: int, k: int, j: int) -> None:
     sp, sv = G[at(p + L.SP_STD0, l)], G[at(p + L.SP_STD0 + 1, l)]
     sa, sr = G[at(p + L.SP_STD0 + 2, l)], G[at(p + L.SP_STD0 + 3, l)]
     b = p + L.SP_BIAS0
-    w = G_MRING + (j % NRING) * L.NMEAS
     G[at(w + L.PX, l)] = G[at(G_X + L.PX, l)] + G[at(b, l)] + sp * z0
     G[at(w + L.PY, l)] = G[at(G_X + L.PY, l)] + G[at(b + 1, l)] + sp * z1
     G[at(w + L.PZ, l)] = G[at(G_X + L.PZ, l)] + G[at(b + 2, l)] + sp * z2
@@ -188,7 +189,13 @@ def _measure_lane(G: np.ndarray, l: int, k: int, j: int) -> None:
     G[at(w + L.WX, l)] = G[at(G_X + L.WX, l)] + G[at(b + 9, l)] + sr * z9
     G[at(w + L.WY, l)] = G[at(G_X + L.WY, l)] + G[at(b + 10, l)] + sr * z10
     G[at(w + L.WZ, l)] = G[at(G_X + L.WZ, l)] + G[at(b + 11, l)] + sr * z11
-    # what the controller sees: the measurement of update max(j - delay, 0)
+
+
+@jit_inline
+def _show_lane(G: np.ndarray, l: int, j: int) -> None:
+    """What lane ``l``'s controller sees at update ``j``: the measurement of update
+    ``max(j - delay, 0)`` (its own ring slot, a gather), or, without sensors, the truth."""
+    p = G_DP
     jr = max(j - int(G[at(p + L.SP_DELAY, l)]), 0)
     r = G_MRING + (jr % NRING) * L.NMEAS
     act = G[at(p + L.SP_ACTIVE, l)] != 0.0
@@ -203,10 +210,18 @@ def measure(G: np.ndarray, nl: int, k: int, ctrl_every: int) -> None:
     """Before the controller update of plant step ``k`` (update ``k // ctrl_every``): keep
     the true rigid-body rows of lanes ``0:nl`` (``G_MTRUE``), take this update's
     measurement into the ring (``G_MRING``) and write the delayed one over the state rows
-    and into ``G_MEAS``; a lane without sensors keeps its truth there."""
+    and into ``G_MEAS``; a lane without sensors keeps its truth there. Three loops over
+    the lanes: the copy and the draws vectorise, the delayed read (a slot per lane) does
+    not."""
     j = k // ctrl_every
+    for i in range(L.NMEAS):
+        for l in range(nl):
+            G[at(G_MTRUE + i, l)] = G[at(G_X + i, l)]
+    w = G_MRING + (j % NRING) * L.NMEAS
     for l in range(nl):
-        _measure_lane(G, l, k, j)
+        _draw_lane(G, l, k, w)
+    for l in range(nl):
+        _show_lane(G, l, j)
 
 
 @jit_inline

@@ -16,6 +16,7 @@ from scipy import linalg, signal
 
 import rotorlab as rl
 from rotorlab import layout as L
+from rotorlab import streams
 from rotorlab.disturbances import dryden as DR
 from rotorlab.errors import ConfigError
 from rotorlab.studies.runs import fly
@@ -215,7 +216,7 @@ def test_from_a_scenario_file(tmp_path):
     d = sc.disturbances[1]
     assert isinstance(d, rl.Dryden) and d.heading == pytest.approx(math.pi / 2) and d.seed == 4
     assert rl.simulate(sc).ok
-    assert L.NDP >= sum(s.slots.size for s in rl.DISTURBANCES)
+    assert L.NDP_PLUGINS >= sum(s.slots.size for s in rl.DISTURBANCES)
 
 
 def test_the_streams_log_is_the_c_librarys_to_2_ulp():
@@ -223,6 +224,6 @@ def test_the_streams_log_is_the_c_librarys_to_2_ulp():
     u = np.concatenate([(rng.integers(0, 2 ** 53, 20000).astype(np.float64) + 0.5) * 2.0 ** -53,
                         (np.arange(50) + 0.5) * 2.0 ** -53, 1.0 - np.arange(50) * 2.0 ** -53,
                         np.geomspace(2.0 ** -63, 1.0, 5000)])
-    mine = np.array([DR._log_unit(x) for x in u])
+    mine = np.array([streams.log_unit(x) for x in u])
     ref = np.log(u)
     assert np.all(np.abs(mine - ref) <= 2.0 * np.spacing(np.abs(ref)))

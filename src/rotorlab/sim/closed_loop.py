@@ -244,13 +244,12 @@ def run_group(G: np.ndarray, nl: int, b0: int, key: str, ctrl_kind: int, ref_kin
     (``rec_every = 0``: record nothing; at most ``rec_x.shape[1]`` per vehicle, counted in
     ``n_rec[b]``); at a failure the failing state is recorded too. ``rec_m[b]`` receives
     what the controller saw at the last update (``sensors``), unless its sample axis is
-    empty. A sample is taken after
-    the controller update of its step. Resumable: ``G`` keeps everything between calls, so
-    a run may be cut into segments; the sample at a segment's end ``n_steps`` is taken by
-    the next segment, at its ``k0``, and only the run's ``last`` segment records its end and
-    retires the vehicles still flying (``X[b]``, ``summary[b]``, ``status[b]``,
-    ``steps[b]`` are written when a vehicle is retired). The arrays' shapes are not checked
-    here (``run_batch`` does)."""
+    empty. A sample is taken after the controller update of its step. Resumable: ``G``
+    keeps everything between calls, so a run may be cut into segments; the sample at a
+    segment's end ``n_steps`` is taken by the next segment, at its ``k0``, and only the
+    run's ``last`` segment records its end and retires the vehicles still flying
+    (``X[b]``, ``summary[b]``, ``status[b]``, ``steps[b]`` are written when a vehicle is
+    retired). The arrays' shapes are not checked here (``run_batch`` does)."""
     numba.literally(key)
     cap = rec_x.shape[1]
     summary_every = max(int(limits[LIM_SUMMARY_EVERY]), 1)

@@ -565,3 +565,9 @@ def test_bench_memory_is_the_child_process_own_peak():
     # the peak
     assert 0 < mem["memory_private_mb"] < mem["peak_memory_mb"]
     assert mem["memory_private_mb"] + mem["memory_mapped_files_mb"] <= mem["peak_memory_mb"] + 1
+
+
+def test_bench_takes_one_workload_option(capsys):
+    rc, out, err = call(capsys, "bench", "--dryden", "--allocation")
+    assert rc == 2 and out == ""
+    assert err.strip().count("\n") == 0 and "--allocation" in err

@@ -137,6 +137,45 @@ def test_matches_an_external_qp_solver(kind):
     assert compared >= 0.5 * n
 
 
+def test_a_warm_start_gives_the_cold_answer_in_fewer_iterations():
+    """Sequences of slowly changing requests, each update starting from the last one's
+    working set as the kernels do (its tilts the last commands, so the rate-limited windows
+    move): the same answer as a cold start, quadprog's objective, and fewer iterations."""
+    sc, P, C = _vector("tilt-stabilize")
+    v = sc.vehicle
+    step = v.tilt_rate_max / sc.control_rate
+    problem = _problem(P, True)
+    A, Wt, H = problem
+    m_g = v.mass * v.g
+    rng = np.random.default_rng(17)
+    warm_it, cold_it = [], []
+    for _ in range(50):
+        w0 = np.r_[rng.normal(0.0, 1.5 * m_g, 2), -m_g * rng.uniform(0.5, 2.5),
+                   rng.normal(0.0, 2.0, 3)]
+        dw = np.r_[rng.normal(0.0, 0.05 * m_g, 3), rng.normal(0.0, 0.05, 3)]
+        tilt, last = np.zeros(4), None
+        for k in range(30):
+            w = w0 + k * dw
+            cold = allocate(w, C, tilt)
+            warm = allocate(w, C, tilt, warm_start=last)
+            if cold.status not in ("unconstrained", "iteration_cap") and \
+                    warm.status != "iteration_cap":
+                assert warm.status == cold.status
+                R = v.rotor_speed_max ** 2
+                np.testing.assert_allclose(warm.z, cold.z, rtol=0, atol=1e-9 * R)
+                rows, b = _polygon(*_window(tilt, v.tilt_max, step), 6, R, 0.0)
+                zq = quadprog.solve_qp(H, A.T @ (Wt * w), rows.T, b, 0)[0]
+                jq = _objective(problem, w, zq)
+                assert abs(_objective(problem, w, warm.z) - jq) <= 1e-8 * abs(jq)
+                if last is not None and last.status != "unconstrained":
+                    warm_it.append(warm.iterations)
+                    cold_it.append(cold.iterations)
+            last, tilt = warm, warm.u[4:].copy()
+    print("warm iterations median", np.median(warm_it), "cold", np.median(cold_it))
+    assert len(warm_it) >= 500
+    assert np.median(warm_it) <= 0.5 * np.median(cold_it)
+
+
 def test_equals_the_pseudo_inverse_inside_the_limits():
     sc, P, C = _vector("tilt-stabilize", tilt_rate_limit=False)
     v = sc.vehicle

@@ -115,11 +115,11 @@ def test_installed_wheel_lists_runs_and_benches(installed: dict[str, Path]) -> N
     assert a["vehicles"] == 10000 and a["ratio_aero_to_plain"] == pytest.approx(
         a["aero_vehicle_steps_per_s"] / a["plain_vehicle_steps_per_s"])
     c = res["allocation"]
-    assert c["vehicles"] == 10000
-    for r in (c["random_targets"], c["scenario"]):
+    assert c["vehicles"] == 10000 and c["scenario"] == "tilt-stabilize"
+    for r in (c["random_targets"], c["whole_scenario"]):
         assert r["ratio_constrained_to_pinv_clip"] == pytest.approx(
             r["constrained_vehicle_steps_per_s"] / r["pinv_clip_vehicle_steps_per_s"])
     # the first steps toward random targets saturate (all of them in the quick run); the
     # scenario's own target only at its start
     assert 0.5 < c["random_targets"]["saturated_update_share"] <= 1.0
-    assert 0.0 < c["scenario"]["saturated_update_share"] < 0.5
+    assert 0.0 < c["whole_scenario"]["saturated_update_share"] < 0.5

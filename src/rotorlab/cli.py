@@ -353,15 +353,16 @@ def _cmd_linearize(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import benched_controller, run_bench
 
-    if sum((args.controller is not None, args.env, args.dryden)) > 1:
+    if sum((args.controller is not None, args.env, args.dryden, args.allocation)) > 1:
         with _checking_input():
-            raise ConfigError("rotorlab bench", "--env", "give one of --env, --controller "
-                              "and --dryden")
+            raise ConfigError("rotorlab bench", "--env", "give one of --env, --controller, "
+                              "--dryden and --allocation")
     if args.controller is not None:
         with _checking_input():
             benched_controller(args.controller)
     return run_bench(quick=args.quick, as_json=args.json, env=args.env,
-                     controller=args.controller, dryden=args.dryden)
+                     controller=args.controller, dryden=args.dryden,
+                     allocation=args.allocation)
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -646,6 +647,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only the turbulence workload: 10,000 tilt-rotors with drag and "
                         "Dryden turbulence beside the undisturbed batch, and the whole 10 s "
                         "scenario with them")
+    s.add_argument("--allocation", action="store_true",
+                   help="only the allocation workload: 10,000 tilt-rotors with the "
+                        "constrained allocation beside pinv_clip, toward random targets and "
+                        "over the whole tilt-stabilize scenario")
     s.set_defaults(func=_cmd_bench)
     s = sub.add_parser("animate", help="a 3D animation of a run's output folder")
     s.add_argument("out_dir", metavar="OUT_DIR", help="a run's output folder (rotorlab run "

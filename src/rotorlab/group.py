@@ -55,6 +55,9 @@ G_CACHE = GROUP.add("summary_cache", 7,
 G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
 G_ASCR = GROUP.add("allocation_scratch", 8,
                    doc="the constrained allocation's scratch, flat over the lanes")
+G_AWARM = GROUP.add("allocation_warm", 2 * L.NROTORS + 1,
+                    doc="the last saturated constrained update's z, then 1 (0: none), "
+                        "where the next one starts")
 G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
 G_CHK = GROUP.add("check", doc="status code of the last check")
 G_LIVE = GROUP.add("live", doc="1 while the lane's vehicle flies, 0 once retired")

@@ -255,7 +255,7 @@ def _aero(quick: bool) -> dict[str, Any]:
             "ratio_aero_to_plain": rate_aero / rate_plain}
 
 
-def _allocation(quick: bool) -> dict[str, Any]:
+def allocation_bench(quick: bool = False) -> dict[str, Any]:
     """10,000 tilt-rotors with the paper's ``pinv_clip`` allocation and with the
     ``constrained`` one, timed in the same run, two ways: the first 200 steps toward random
     targets (most updates saturated: the worst case, where every update runs the active-set
@@ -271,24 +271,30 @@ def _allocation(quick: bool) -> dict[str, Any]:
     R = random_targets(s, b, np.random.default_rng(0))
     out: dict[str, Any] = {"vehicles": b, "scenario": sc.name}
     duration = 1.0 if quick else sc.duration
+    # both allocations compile and warm on a short run of the same kernels (the whole
+    # scenario's warm-up used to fly it all once more per allocation)
+    for warm in (sc, con_sc):
+        prepare_batch(warm.with_values(duration=20 * sc.dt), b).run()
     for label, plain, con, repeat in (
             ("random_targets", prepare_batch(s, b, references=R),
              prepare_batch(con_sc.with_values(duration=s.duration,
                                               **{"output.sample_period": sc.dt}), b,
                            references=R), 3),
-            ("scenario", prepare_batch(sc.with_values(duration=duration), b),
+            ("whole_scenario", prepare_batch(sc.with_values(duration=duration), b),
              prepare_batch(con_sc.with_values(duration=duration), b), 1)):
         steps = int(round(plain.n_steps))
-        plain.run()
-        done = con.run()  # compile / warm
+        last: dict[str, Any] = {}
+
+        def run_con() -> None:
+            last["result"] = con.run()
         rate_plain = b * steps / _best(plain.run, repeat)
-        rate_con = b * steps / _best(con.run, repeat)
+        rate_con = b * steps / _best(run_con, repeat)
         updates = b * (steps // con.control_every)
         out[label] = {"steps": steps, "pinv_clip_vehicle_steps_per_s": rate_plain,
                       "constrained_vehicle_steps_per_s": rate_con,
                       "ratio_constrained_to_pinv_clip": rate_con / rate_plain,
                       "saturated_update_share":
-                          float(done.summary[:, L.S_SATURATED].sum()) / updates}
+                          float(last["result"].summary[:, L.S_SATURATED].sum()) / updates}
     return out
 
 
@@ -448,7 +454,7 @@ def bench(quick: bool = False) -> dict[str, Any]:
     res["own_controller"] = _own_controller(quick)
     res["aero"] = _aero(quick)
     res["dryden"] = dryden_bench(quick)
-    res["allocation"] = _allocation(quick)
+    res["allocation"] = allocation_bench(quick)
     res["quick"] = quick
     return res
 
@@ -564,10 +570,13 @@ def _print(res: dict[str, Any]) -> None:
     print(f"  {a['aero_vehicle_steps_per_s']:.4g} vehicle-steps/s; without it "
           f"{a['plain_vehicle_steps_per_s']:.4g} (ratio {a['ratio_aero_to_plain']:.2f})")
     _print_dryden(res["dryden"])
-    c = res["allocation"]
+    _print_allocation(res["allocation"])
+
+
+def _print_allocation(c: dict[str, Any]) -> None:
     print(f"constrained allocation beside pinv_clip, {c['vehicles']} tilt-rotors")
     for label, what in (("random_targets", "random targets"),
-                        ("scenario", f"the whole {c['scenario']}")):
+                        ("whole_scenario", f"the whole {c['scenario']}")):
         r = c[label]
         print(f"  {what}, {r['steps']} steps ({100 * r['saturated_update_share']:.1f} % of "
               f"updates saturated): {r['constrained_vehicle_steps_per_s']:.4g} "
@@ -576,15 +585,19 @@ def _print(res: dict[str, Any]) -> None:
 
 
 def run_bench(quick: bool = False, as_json: bool = False, env: bool = False,
-              controller: str | None = None, dryden: bool = False) -> int:
+              controller: str | None = None, dryden: bool = False,
+              allocation: bool = False) -> int:
     """CLI entry: print the figures (or one JSON object) of every workload; with ``env``,
     the Gymnasium environments' (``env_bench``); with ``controller``, that controller's
     batch (``controller_bench``); with ``dryden``, the turbulence workload alone
-    (``dryden_bench``); returns the exit code."""
+    (``dryden_bench``); with ``allocation``, the allocation workload alone; returns the
+    exit code."""
     if env:
         res, show = env_bench(quick), _print_env
     elif dryden:
         res, show = dryden_bench(quick), _print_dryden
+    elif allocation:
+        res, show = allocation_bench(quick), _print_allocation
     elif controller is not None:
         res, show = controller_bench(controller, quick), _print_controller
     else:

@@ -47,6 +47,14 @@ every iterate feasible, and stops after ``max_iterations``: a vehicle's answer d
 own numbers only, so it is bit-identical alone and in a batch, and a capped answer is still
 within the limits.
 
+**Warm start.** After a saturated update, the next one starts from its working set: the
+polygons of consecutive updates are numbered alike (a tilt window's edge, chord ``j``, the
+inner tangent), so each rotor whose last members still meet within its new polygon starts
+there (their vertex, or the cold start projected onto the one line) with them in the
+working set; the others start cold. The minimiser is unique (``eps`` above), so the answer
+is the cold start's to the solver's tolerance; only the path to it is shorter. An update
+within the limits (the fast path) makes the next saturated one start cold.
+
 **Per update** (recorded beside the controller's diagnostics, ``ALLOC_NAMES``): the status
 (``STATUS_*``), the iterations used and the force and moment errors ``|A z - w|`` (N,
 N m). ``pinv_clip`` lanes report ``saturated`` when a command was clipped and the error of
@@ -65,9 +73,10 @@ from .. import validation as V
 from .._jit import jit_alloc, jit_inline
 from ..errors import ConfigError
 from ..geometry import wrench_matrix
-from ..group import G_ALLOC, G_ASCR, G_C, G_CFLAGS, G_ROWS, G_U, G_WREQ, G_X, GROUP, W, at
+from ..group import (G_ALLOC, G_ASCR, G_AWARM, G_C, G_CFLAGS, G_ROWS, G_U, G_WREQ, G_X,
+                     GROUP, W, at)
 from .allocation import (FLAG_NO_THRUST, FLAG_ROTOR_FLOOR, FLAG_ROTOR_LIMIT,
-                         FLAG_TILT_LIMIT)
+                         FLAG_TILT_LIMIT, allocate_tilt, mix_conventional)
 
 METHODS = {"pinv_clip": 0, "constrained": 1}
 """``allocation.method`` and its code in ``layout.CM_ALLOC_METHOD``."""
@@ -87,6 +96,9 @@ EPS_REL = 1e-6
 MIN_WINDOW = 1e-4
 """Narrowest tilt window, rad (a tilt already at or past its limit): a wedge of zero width
 would make its two edges one constraint twice."""
+ACTIVE = 1e-9
+"""A limit counts as active where its slack is below ``ACTIVE n_max^2`` (flags, warm
+start)."""
 MAX_SIDES = 8
 MAX_ITERATIONS = 1000
 NCON = L.NROTORS * (MAX_SIDES + 3)
@@ -115,7 +127,8 @@ _S_M = _S_COL + 32               # Z^T H Z, then its Cholesky factor
 _S_Y = _S_M + 64                 # the columns' coefficients
 _S_LAM = _S_Y + 8                # multipliers, aligned with the working set
 _S_WIN = _S_LAM + 8              # each rotor's tilt window (lo, hi)
-_S_END = _S_WIN + 8
+_S_WP = _S_WIN + 8               # the last saturated update's working set
+_S_END = _S_WP + 8
 assert _S_END <= GROUP["allocation_scratch"].size * W, "allocation scratch too small"
 
 
@@ -232,17 +245,6 @@ def allocation_block(config: Allocation, P: np.ndarray, tilt: bool) -> np.ndarra
     out[L.NALLOC_HEAD:] = np.concatenate([pad.ravel(), pinv.ravel(), aw.ravel(),
                                           hess.ravel()])
     return out
-
-
-def objective_matrices(C: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(A, A^T W, H)`` of a controller vector's allocation (shapes ``(6, n)``, ``(n, 6)``,
-    ``(n, n)``): the QP is ``min 1/2 z^T H z - (A^T W w)^T z``."""
-    b = C[L.CM_ALLOC:L.CM_ALLOC + L.CONTROLLER["allocation"].size]
-    nv = int(b[L.CA_NV])
-    o = L.NALLOC_HEAD
-    A = b[o:o + 48].reshape(6, 8)[:, :nv]
-    aw = b[o + 96:o + 144].reshape(8, 6)[:nv]
-    return A, aw, b[o + 144:o + 208].reshape(8, 8)[:nv, :nv].copy()
 
 
 # ---------------------------------------------------------------------------- kernels
@@ -461,20 +463,20 @@ def _multipliers(G: np.ndarray, l: int, hv: int, nv: int, m: int) -> None:
 
 @jit_inline
 def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
-                scale: float, gscale: float) -> tuple[int, bool]:
+                scale: float, gscale: float, m0: int) -> tuple[int, bool, int]:
     """Nocedal & Wright Algorithm 16.3 from the feasible iterate ``_S_Z``; returns the
     iterations used and whether it converged. ``scale``: size of ``z`` (its step
-    tolerance), ``gscale``: size of the gradient (the multipliers' tolerance)."""
-    m = 0
-    for i in range(ncon):
-        G[_sc(_S_INW + i)] = 0.0
+    tolerance), ``gscale``: size of the gradient (the multipliers' tolerance). The
+    working set starts with the ``m0`` members in ``_S_WL`` (flagged in ``_S_INW``), all
+    active at the iterate. Returns ``(iterations, converged, members at the end)``."""
+    m = m0
     tol_p = 1e-11 * scale
     tol_lam = 1e-11 * gscale
     it = 0
     while it < maxit:
         it += 1
         if not _equality_step(G, l, hv, nv, m):
-            return it, False
+            return it, False, m
         pmax = 0.0
         for r in range(nv):
             pmax = max(pmax, abs(G[_sc(_S_ZN + r)] - G[_sc(_S_Z + r)]))
@@ -487,7 +489,7 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
             for r in range(nv):
                 G[_sc(_S_Z + r)] = G[_sc(_S_ZN + r)]
             if qw < 0:
-                return it, True
+                return it, True, m
             G[_sc(_S_INW + int(G[_sc(_S_WL + qw)]))] = 0.0
             for q in range(qw, m - 1):
                 G[_sc(_S_WL + q)] = G[_sc(_S_WL + q + 1)]
@@ -515,7 +517,56 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
             G[_sc(_S_INW + block)] = 1.0
             G[_sc(_S_WL + m)] = block
             m += 1
-    return it, False
+    return it, False, m
+
+
+@jit_inline
+def _warm_rotor(G: np.ndarray, first: int, last: int, v0: int, v1: int, mp: int, m: int,
+                R: float) -> int:
+    """Warm start of the rotor whose limits are constraints ``first .. last - 1``: the last
+    saturated update's working-set members among them (``mp`` members in ``_S_WP``; the
+    polygons of consecutive updates are numbered alike, one constraint for one limit)
+    join the working set (``m`` members so far; the new count is returned) if the point
+    where they hold is within the rotor's limits: their vertex (two members), or the
+    projection of the cold start onto the line (one), which then replaces the rotor's part
+    of the iterate. Otherwise the rotor keeps its cold start and no members."""
+    q1, q2 = -1, -1
+    for q in range(mp):
+        i = int(G[_sc(_S_WP + q)])
+        if first <= i < last:
+            if q1 < 0:
+                q1 = i
+            else:
+                q2 = i
+    if q1 < 0:
+        return m
+    if q2 >= 0:
+        x0, x1 = _vertex(G, q1, q2)
+    else:
+        j = _S_CON + 6 * q1
+        c0, c1 = G[_sc(j + 2)], G[_sc(j + 3)]
+        nn = c0 * c0 + c1 * c1
+        z1 = G[_sc(_S_Z + v1)] if v1 != v0 else 0.0
+        e = (c0 * G[_sc(_S_Z + v0)] + c1 * z1 - G[_sc(j + 4)]) / nn
+        x0, x1 = G[_sc(_S_Z + v0)] - e * c0, z1 - e * c1
+    if not (math.isfinite(x0) and math.isfinite(x1)):
+        return m
+    for i in range(first, last):
+        if i != q1 and i != q2:
+            j = _S_CON + 6 * i
+            if G[_sc(j + 2)] * x0 + G[_sc(j + 3)] * x1 - G[_sc(j + 4)] < -1e-12 * R:
+                return m
+    G[_sc(_S_Z + v0)] = x0
+    if v1 != v0:
+        G[_sc(_S_Z + v1)] = x1
+    G[_sc(_S_INW + q1)] = 1.0
+    G[_sc(_S_WL + m)] = q1
+    m += 1
+    if q2 >= 0:
+        G[_sc(_S_INW + q2)] = 1.0
+        G[_sc(_S_WL + m)] = q2
+        m += 1
+    return m
 
 
 @jit_inline
@@ -565,7 +616,13 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
     if feasible:
         G[at(a0, l)], G[at(a0 + 1, l)] = STATUS_UNCONSTRAINED, 0.0
         G[at(a0 + 2, l)], G[at(a0 + 3, l)] = 0.0, 0.0
+        G[at(G_AWARM + 8, l)] = 0.0         # the next saturated update starts cold
         return
+    # after a saturated update, start from its working set: consecutive updates mostly
+    # share their active limits
+    mp = int(G[at(G_AWARM + 8, l)])
+    for q in range(mp):
+        G[_sc(_S_WP + q)] = G[at(G_AWARM + q, l)]
     # c = A^T W w, the polygons and the feasible start
     gscale = 0.0
     for r in range(nv):
@@ -574,7 +631,7 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
             s2 += G[at(wv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
         G[_sc(_S_C + r)] = s2
         gscale = max(gscale, abs(s2))
-    ncon = 0
+    ncon, m = 0, 0
     for i in range(L.NROTORS):
         first = ncon
         if tilt:
@@ -584,15 +641,23 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
             rs = 0.5 * (max(rmin, 0.0) + R * math.cos(0.5 * (hi - lo) / K))
             _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * math.sin(tc),
                          rs * math.cos(tc))
+            v0, v1 = 2 * i, 2 * i + 1
         else:
             ncon = _con(G, ncon, i, i, 1.0, 0.0, rmin, _FLOOR)
             ncon = _con(G, ncon, i, i, -1.0, 0.0, -R, _CEIL)
             _start_rotor(G, first, ncon, i, i, 0.5 * (rmin + R), 0.0)
-    it, ok = _active_set(G, l, hv, nv, ncon, maxit, R, gscale)
+            v0, v1 = i, i
+        for q in range(first, ncon):
+            G[_sc(_S_INW + q)] = 0.0
+        m = _warm_rotor(G, first, ncon, v0, v1, mp, m, R)
+    it, ok, m = _active_set(G, l, hv, nv, ncon, maxit, R, gscale, m)
+    for q in range(m):
+        G[at(G_AWARM + q, l)] = G[_sc(_S_WL + q)]
+    G[at(G_AWARM + 8, l)] = m
     # commands, flags of the active limits, and the wrench error
     flags = int(G[at(G_CFLAGS, l)]) & FLAG_NO_THRUST
     for i in range(ncon):
-        if abs(_slack(G, i, _S_Z)) <= 1e-9 * R:
+        if abs(_slack(G, i, _S_Z)) <= ACTIVE * R:
             flags |= _KIND_FLAG[int(G[_sc(_S_CON + 6 * i + 5)])]
     for i in range(L.NROTORS):
         if tilt:
@@ -608,15 +673,7 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
                                                    nmax)
             G[at(G_U + L.CMD_TILT0 + i, l)] = 0.0
     G[at(G_CFLAGS, l)] = flags
-    ef, em = wrench_error(G, l, av, _sc(_S_Z), 1, nv)
-    werr, wref = 0.0, 0.0
-    for k in range(6):
-        wk = G[at(c + L.CA_WEIGHTS + k, l)]
-        s = -G[at(G_WREQ + k, l)]
-        for r in range(nv):
-            s += G[at(av + 8 * k + r, l)] * G[_sc(_S_Z + r)]
-        werr += wk * s * s
-        wref += wk * G[at(G_WREQ + k, l)] ** 2
+    ef, em, werr, wref = wrench_error(G, l, av, _sc(_S_Z), 1, nv)
     if not ok:
         status = STATUS_CAPPED
     elif werr <= (ATTAINED ** 2) * wref:
@@ -629,12 +686,14 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
 
 @jit_inline
 def wrench_error(G: np.ndarray, l: int, av: int, z0: np.uint64, stride: int,
-                 nv: int) -> tuple[float, float]:
-    """``(|F - F_req|, |M - M_req|)`` (N, N m) of lane ``l``'s ``z`` (``nv`` values at flat
-    index ``z0`` with ``stride``) against the wrench asked for (``G_WREQ``); ``A`` from
-    row ``av``."""
-    ef, em = 0.0, 0.0
+                 nv: int) -> tuple[float, float, float, float]:
+    """``(|F - F_req|, |M - M_req|, e^T W e, w^T W w)`` (N, N m, then weighted squares) of
+    lane ``l``'s ``z`` (``nv`` values at flat index ``z0`` with ``stride``) against the
+    wrench ``w`` asked for (``G_WREQ``), ``e = A z - w``; ``A`` from row ``av``, ``W`` the
+    controller vector's weights."""
+    ef, em, werr, wref = 0.0, 0.0, 0.0, 0.0
     for k in range(6):
+        wk = G[at(G_C + L.CM_ALLOC + L.CA_WEIGHTS + k, l)]
         s = -G[at(G_WREQ + k, l)]
         for r in range(nv):
             s += G[at(av + 8 * k + r, l)] * G[z0 + np.uint64(stride * r)]
@@ -642,7 +701,9 @@ def wrench_error(G: np.ndarray, l: int, av: int, z0: np.uint64, stride: int,
             ef += s * s
         else:
             em += s * s
-    return math.sqrt(ef), math.sqrt(em)
+        werr += wk * s * s
+        wref += wk * G[at(G_WREQ + k, l)] ** 2
+    return math.sqrt(ef), math.sqrt(em), werr, wref
 
 
 @jit_inline
@@ -659,7 +720,7 @@ def _command_error(G: np.ndarray, l: int) -> None:
             G[_sc(_S_Z + 2 * i + 1)] = n2 * math.cos(a)
         else:
             G[_sc(_S_Z + i)] = n2
-    ef, em = wrench_error(G, l, c + L.NALLOC_HEAD, _sc(_S_Z), 1, nv)
+    ef, em, _werr, _wref = wrench_error(G, l, c + L.NALLOC_HEAD, _sc(_S_Z), 1, nv)
     G[at(G_ALLOC + 2, l)], G[at(G_ALLOC + 3, l)] = ef, em
 
 
@@ -692,10 +753,13 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
 
 @jit_alloc
 def _one_vehicle(w: np.ndarray, C: np.ndarray, tilt: np.ndarray, u: np.ndarray,
-                 z: np.ndarray, diag: np.ndarray) -> None:
+                 z: np.ndarray, diag: np.ndarray, warm: np.ndarray) -> None:
     # constrained_lane on a group of one vehicle in lane 0; u holds the pinv_clip command
-    # on entry (kept when the pseudo-inverse solution is within the limits)
+    # on entry (kept when the pseudo-inverse solution is within the limits), warm the
+    # G_AWARM rows on entry and on return
     G = np.zeros(G_ROWS * W)
+    for k in range(warm.shape[0]):
+        G[at(G_AWARM + k, 0)] = warm[k]
     for k in range(C.shape[0]):
         G[at(G_C + k, 0)] = C[k]
     for k in range(6):
@@ -712,6 +776,8 @@ def _one_vehicle(w: np.ndarray, C: np.ndarray, tilt: np.ndarray, u: np.ndarray,
     diag[L.NALLOC] = G[at(G_CFLAGS, 0)]
     for r in range(z.shape[0]):
         z[r] = G[_sc(_S_Z + r)]
+    for k in range(warm.shape[0]):
+        warm[k] = G[at(G_AWARM + k, 0)]
 
 
 @dataclass(frozen=True)
@@ -719,8 +785,10 @@ class AllocationResult:
     """One allocation (``allocate``): the command ``u`` (``layout.COMMAND``: rotor speeds,
     rad/s, then tilts, rad), the variables ``z`` it came from (rad^2/s^2: the tilt-rotor's
     ``N_l1, N_v1, ...``, the conventional rotors' ``n^2``), the status (``STATUS_NAMES``),
-    the active-set iterations, the force and moment errors ``|A z - w|`` (N, N m) and the
-    flags (``control.allocation.FLAG_*``)."""
+    the active-set iterations, the force and moment errors ``|A z - w|`` (N, N m), the
+    flags (``control.allocation.FLAG_*``) and the working set the solver ended with (the
+    indices of the active limits; empty on the fast path), where the next update's
+    solve starts (``allocate(..., warm_start=this)``)."""
 
     u: np.ndarray
     z: np.ndarray
@@ -729,47 +797,53 @@ class AllocationResult:
     force_error: float
     moment_error: float
     flags: int
+    working_set: tuple[int, ...] = ()
 
 
-def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None
-             ) -> AllocationResult:
+def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None,
+             warm_start: AllocationResult | None = None) -> AllocationResult:
     """The allocation a controller vector ``C`` (``set_allocation``) makes of body wrench
     ``wrench`` (FRD, N and N m: ``Fx, Fy, Fz, Mx, My, Mz``; the conventional vehicle's
     thrust is ``-Fz``, its ``Fx, Fy`` ignored), with the tilts now at ``tilt`` (rad, for the
-    tilt-rate limit; default zero): the kernels' own code, on one vehicle."""
+    tilt-rate limit; default zero): the kernels' own code, on one vehicle. ``warm_start``:
+    the previous update's result, whose working set the solve starts from, as the kernels
+    do from one update to the next (default: a cold start)."""
     w = np.ascontiguousarray(wrench, dtype=float).reshape(6)
     C = np.ascontiguousarray(C, dtype=float).reshape(L.NC)
     t = np.zeros(L.NROTORS) if tilt is None else np.ascontiguousarray(tilt, dtype=float)
     if t.shape != (L.NROTORS,):
-        raise ValueError(f"allocate: tilt must be {L.NROTORS} angles (rad), got shape {t.shape}")
+        raise ValueError(f"allocate: tilt must be {L.NROTORS} angles (rad), got shape "
+                         f"{t.shape}")
     b = C[L.CM_ALLOC:]
     nv = int(b[L.CA_NV])
     o = L.NALLOC_HEAD
-    z0 = b[o + 48:o + 96].reshape(8, 6)[:nv] @ w
-    nmax, amax = C[L.CM_NMAX], C[L.CM_TILT_MAX]
+    A = b[o:o + 48].reshape(6, 8)[:, :nv]
+    pinv = b[o + 48:o + 96].reshape(8, 6)[:nv]
+    z0 = pinv @ w
+    # the pinv_clip command, kept where A^+ w is within the limits (the kernels' fast path)
     u = np.zeros(L.NU)
-    flags = 0
     if nv == 8:
-        n = np.sqrt(np.hypot(z0[0::2], z0[1::2]))
-        a = np.arctan2(z0[0::2], z0[1::2])
-        flags |= (FLAG_ROTOR_LIMIT if (n > nmax).any() else 0) | (
-            FLAG_TILT_LIMIT if (np.abs(a) > amax).any() else 0)
-        u[:4], u[4:] = np.minimum(n, nmax), np.clip(a, -amax, amax)
+        flags = allocate_tilt(w, np.ascontiguousarray(pinv), C[L.CM_NMAX], C[L.CM_TILT_MAX],
+                              u)
     else:
-        flags |= FLAG_ROTOR_FLOOR if (z0 < 0).any() else 0
-        n = np.sqrt(np.maximum(z0, 0.0))
-        flags |= FLAG_ROTOR_LIMIT if (n > nmax).any() else 0
-        u[:4] = np.minimum(n, nmax)
+        mixer = np.vstack([-A[2], A[3:6]])     # [T, Mx, My, Mz] = mixer n^2, T = -Fz
+        flags = mix_conventional(-w[2], w[3], w[4], w[5], np.linalg.inv(mixer),
+                                 C[L.CM_NMAX], u)
     z = np.zeros(nv)
     diag = np.zeros(L.NALLOC + 1)
     if b[L.CA_METHOD] == 0.0:
         raise ValueError("allocate: the controller vector's allocation is pinv_clip; "
                          "design it with set_allocation(C, Allocation(method="
                          "'constrained'), P)")
-    _one_vehicle(w, C, t, u, z, diag)
+    warm = np.zeros(GROUP["allocation_warm"].size)
+    if warm_start is not None:
+        ws = warm_start.working_set
+        warm[:len(ws)], warm[-1] = ws, len(ws)
+    _one_vehicle(w, C, t, u, z, diag, warm)
     if diag[0] == STATUS_UNCONSTRAINED:
         z = z0
         diag[L.NALLOC] = flags
     return AllocationResult(u=u, z=z, status=STATUS_NAMES[int(diag[0])],
                             iterations=int(diag[1]), force_error=float(diag[2]),
-                            moment_error=float(diag[3]), flags=int(diag[L.NALLOC]))
+                            moment_error=float(diag[3]), flags=int(diag[L.NALLOC]),
+                            working_set=tuple(int(q) for q in warm[:int(warm[-1])]))

@@ -288,6 +288,17 @@ CASES: dict[str, Case] = {
     "file-override-named-as-override": lambda t, m: (
         ["run", scenario_file(t, "[vehicle_overrides]\nizz = -1.0\n")],
         ["rotorlab: ", "scen.toml: vehicle_overrides.izz: "]),
+    # the exact rotor groups: only with the whole angular-momentum balance
+    "set-rotor-groups-simplified": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "model.rotor_group_inertia=true", "--set",
+         'model.variant="simplified"'],
+        ["--set: model.rotor_group_inertia: ", "variant 'full'"]),
+    "file-rotor-groups-without-gyro": lambda t, m: (
+        ["run", scenario_file(t, "[model]\nrotor_group_inertia = true\ngyroscopic = false\n")],
+        ["scen.toml: model.rotor_group_inertia: ", "gyroscopic"]),
+    "set-rotor-groups-not-a-flag": lambda t, m: (
+        ["run", "tilt-stabilize", "--set", "model.rotor_group_inertia=1"],
+        ["model.rotor_group_inertia", "true or false"]),
 }
 
 

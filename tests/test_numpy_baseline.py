@@ -80,7 +80,8 @@ def test_layout_agrees_with_rotorlab():
              "P_SERVO_WN": L.P_SERVO_WN, "P_SERVO_ZETA": L.P_SERVO_ZETA,
              "P_SMALL_ANGLE": L.P_SMALL_ANGLE, "P_RIGID_COUPLING": L.P_RIGID_COUPLING,
              "P_GYRO": L.P_GYRO, "P_SERVO_REACTION": L.P_SERVO_REACTION,
-             "P_ROTOR_MODEL": L.P_ROTOR_MODEL, "P_SERVO_MODEL": L.P_SERVO_MODEL}
+             "P_ROTOR_MODEL": L.P_ROTOR_MODEL, "P_SERVO_MODEL": L.P_SERVO_MODEL,
+             "P_ROTOR_GROUP": L.P_ROTOR_GROUP}
     for k, v in names.items():
         assert getattr(nb, k) == v, k
     assert nb.P_ARM_ANGLE.start == L.P_ARM_ANGLE0 and nb.P_SPIN.start == L.P_SPIN0

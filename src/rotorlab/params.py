@@ -181,9 +181,15 @@ class ModelOptions:
         servo_model: ``"ideal"``, ``"first_order"`` or ``"second_order"``.
         motor_speed_gain: proportional gain of the rotor-speed loop that drives the DC motor,
             V per rad/s, on top of the steady-state inversion (0: inversion alone).
+        rotor_group_inertia: the exact rotor groups (docs/equations.md): the tilt-dependent
+            inertia ``I(alpha)``, the tilt groups' gyroscopic term, the rotors'
+            ``J_p (e_z . omega)`` momentum and ``J_p dn/dt`` reaction. ``ixx, iyy, izz`` are
+            then the whole vehicle's with every tilt at zero. Off by default.
 
     A name outside the lists above, a flag that is not a boolean or a negative or non-finite
-    gain raises ``ConfigError``.
+    gain raises ``ConfigError``; so does ``rotor_group_inertia`` with the ``simplified``
+    variant or with ``rigid_coupling``, ``gyroscopic`` or ``servo_reaction`` off (the exact
+    model is the whole angular-momentum balance, not one term of it).
     """
 
     variant: str = "full"
@@ -193,12 +199,24 @@ class ModelOptions:
     rotor_model: str = "ideal"
     servo_model: str = "ideal"
     motor_speed_gain: float = 0.05
+    rotor_group_inertia: bool = False
 
     def __post_init__(self) -> None:
         src = type(self).__name__
         V.choice(src, "variant", self.variant, MODEL_VARIANTS)
-        for name in ("rigid_coupling", "gyroscopic", "servo_reaction"):
+        for name in ("rigid_coupling", "gyroscopic", "servo_reaction", "rotor_group_inertia"):
             V.store(self, name, V.flag(src, name, getattr(self, name)))
+        if self.rotor_group_inertia:
+            if self.variant != "full":
+                raise ConfigError(src, "rotor_group_inertia", "needs variant 'full' (the "
+                                  f"exact rotor groups have no small-angle form), got "
+                                  f"{self.variant!r}")
+            off = [k for k in ("rigid_coupling", "gyroscopic", "servo_reaction")
+                   if not getattr(self, k)]
+            if off:
+                raise ConfigError(src, "rotor_group_inertia", f"needs {' and '.join(off)} "
+                                  "on (the exact model is the whole angular-momentum "
+                                  "balance)")
         V.choice(src, "rotor_model", self.rotor_model, L.ROTOR_MODELS)
         V.choice(src, "servo_model", self.servo_model, L.SERVO_MODELS)
         V.store(self, "motor_speed_gain",
@@ -239,7 +257,27 @@ def pack(vehicle: VehicleParams, model: ModelOptions) -> np.ndarray:
     P[L.P_SERVO_REACTION] = float(model.servo_reaction)
     P[L.P_ROTOR_MODEL] = L.ROTOR_MODELS[model.rotor_model]
     P[L.P_SERVO_MODEL] = L.SERVO_MODELS[model.servo_model]
+    P[L.P_ROTOR_GROUP] = float(model.rotor_group_inertia)
+    if model.rotor_group_inertia:
+        ib = np.linalg.eigvalsh(base_inertia(vehicle)).min()
+        if not ib > 0.0:
+            raise ConfigError("ModelOptions", "rotor_group_inertia",
+                              f"{vehicle.name!r}: ixx, iyy, izz leave no inertia for the "
+                              f"body without its rotor groups (j_tilt, j_rotor too large; "
+                              f"smallest principal moment {ib:g} kg m^2)")
     return derive(P)
+
+
+def base_inertia(vehicle: VehicleParams) -> np.ndarray:
+    """``I_b``, kg m^2: the inertia about the centre of mass of everything but the tilt
+    groups' ``J_alpha`` and the rotors' ``J_p`` (their masses included), by the convention
+    of ``ModelOptions.rotor_group_inertia``: ``diag(ixx, iyy, izz)`` is the whole vehicle
+    with every tilt at zero, so
+    ``I_b = diag(ixx, iyy, izz) - sum_i (J_alpha e_x,i e_x,i^T + J_p e_z e_z^T)``."""
+    a = np.asarray(vehicle.geometry.arm_angles)
+    ex = np.stack([np.cos(a), np.sin(a), np.zeros(4)], axis=1)
+    return (vehicle.inertia - vehicle.j_tilt * ex.T @ ex
+            - 4.0 * vehicle.j_rotor * np.diag([0.0, 0.0, 1.0]))
 
 
 def derive(P: np.ndarray) -> np.ndarray:

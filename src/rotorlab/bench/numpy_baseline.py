@@ -55,13 +55,13 @@ CMD_ROTOR, CMD_TILT = slice(0, 4), slice(4, 8)
 R_POS, R_VEL, R_ACC = slice(0, 3), slice(3, 6), slice(6, 9)
 R_ATT, R_ATT_RATE, R_ATT_ACC = slice(9, 12), slice(12, 15), slice(15, 18)
 
-NP = 45   # the last 8 are the arm angles' cos/sin, derived by rotorlab.params.derive
+NP = 46   # the last 8 are the arm angles' cos/sin, derived by rotorlab.params.derive
 (P_MASS, P_G, P_IXX, P_IYY, P_IZZ, P_KF, P_KM, P_ARM, P_JR, P_JA) = range(10)
 P_ARM_ANGLE, P_SPIN = slice(10, 14), slice(14, 18)
 (P_NMAX, P_TILT_MAX, P_TILT_RATE_MAX, P_MB, P_MBETA0, P_MBETA1, P_MBETA2, P_VMAX, P_MKW,
  P_ROTOR_TAU, P_SERVO_TAU, P_SERVO_WN, P_SERVO_ZETA, P_SMALL_ANGLE, P_RIGID_COUPLING,
- P_GYRO, P_SERVO_REACTION, P_ROTOR_MODEL, P_SERVO_MODEL) = range(18, 37)
-P_OPTIONS = slice(P_SMALL_ANGLE, P_SERVO_MODEL + 1)
+ P_GYRO, P_SERVO_REACTION, P_ROTOR_MODEL, P_SERVO_MODEL, P_ROTOR_GROUP) = range(18, 38)
+P_OPTIONS = slice(P_SMALL_ANGLE, P_ROTOR_GROUP + 1)
 
 ROTOR_IDEAL, ROTOR_FIRST_ORDER, ROTOR_DC_MOTOR = 0, 1, 2
 SERVO_IDEAL, SERVO_FIRST_ORDER, SERVO_SECOND_ORDER = 0, 1, 2
@@ -157,7 +157,9 @@ class Plant:
     Per-vehicle scalars have shape ``(Bp,)``. Per-rotor arrays (``*4``, one column per rotor)
     have shape ``(batch, 4)``, materialised contiguous when ``batch`` is given (numpy is several
     times faster on contiguous ``(B, 4)`` operands than when broadcasting a ``(1, 4)`` one),
-    else ``(Bp, 4)``. The model options (last six slots) must be the same in every row.
+    else ``(Bp, 4)``. The model options (last seven slots) must be the same in every row; the
+    exact rotor groups (``model.rotor_group_inertia``) are rotorlab's alone (a
+    ``ValueError``).
     """
 
     def __init__(self, P: np.ndarray, batch: int | None = None):
@@ -182,6 +184,9 @@ class Plant:
         self.servo_reaction = o[3] != 0.0
         self.rotor_model = int(o[4])
         self.servo_model = int(o[5])
+        if o[6] != 0.0:
+            raise ValueError("the numpy baseline has no exact rotor groups "
+                             "(model.rotor_group_inertia)")
 
         rows = P.shape[0] if batch is None else batch
 

@@ -18,10 +18,12 @@ from ._jit import jit_inline
 
 W = L.LANES
 
-NACTION = 9
+NACTION = 21
 """Length of the rotors' action ``w`` (``models.dynamics.actuator_wrench``): body force,
 moment without the body-rate part of the gyroscopic term, and the rotors' angular
-momentum."""
+momentum (9); then, written only with ``model.rotor_group_inertia``
+(``models.dynamics.rotor_group_action``), the tilt-dependent part of the inertia and its
+rate of change (6 each, symmetric)."""
 
 GROUP = L.Layout("group")
 G_X = GROUP.add("state", L.NX)

@@ -26,6 +26,23 @@ paper 1 eq. 9 keeps it, paper 2 eq. 9 drops it). The attitude quaternion is stil
 integrated, driven by the body rate ``W^-1(Theta) dTheta/dt`` so that the Euler angles follow
 ``dTheta/dt`` exactly, without gimbal lock in the state.
 
+Exact rotor groups (``model.rotor_group_inertia``; docs/equations.md): with ``H`` the total
+angular momentum about the centre of mass in body axes::
+
+    H = I(alpha) omega + sum_i J_alpha dalpha_i/dt e_x,i - sum_i J_p s_i n_i e_z,i
+    I(alpha) = diag(ixx, iyy, izz) + sum_i J_p (e_z,i e_z,i^T - e3 e3^T)
+    I(alpha) domega/dt = M - omega x H - dI/dt omega - sum_i J_alpha d2alpha_i/dt2 e_x,i
+                         + sum_i J_p s_i (dn_i/dt e_z,i + n_i dalpha_i/dt e_x,i x e_z,i)
+
+(``M``: the rotors' forces and drag torques and the external moment; the preset's inertia is
+the whole vehicle's with every tilt at zero, so ``I(0) = diag(ixx, iyy, izz)``). On top of
+the full variant this adds the tilt groups' gyroscopic term ``-omega x J_alpha dalpha/dt
+e_x``, the rotors' acceleration reaction ``J_p s_i dn_i/dt e_z,i``, and the
+``J_p (e_z . omega) e_z`` part of each rotor's momentum: the tilt-dependent inertia, its
+rate ``dI/dt`` and its share of ``omega x H``. A 3x3 solve replaces the division by the
+principal moments. ``rotor_group_action`` writes the terms, ``rigid_body_derivative`` uses
+them; the kernels hold the code only when a vehicle of the group has the option.
+
 Actuators (each rotor and servo independently):
 
 * rotor ``ideal``: ``n = n_c`` (set by the simulator when a command is applied);
@@ -211,19 +228,101 @@ def actuator_wrench(G: np.ndarray, l: int, x: int, u: int, p: int, d: int, trig:
 
 
 @jit_inline
+def _group_rotor(acc: tuple, G: np.ndarray, l: int, p: int, d: int, trig: int, i: int,
+                 jr: float, ja: float) -> tuple:
+    # rotor i's share of the exact rotor-group terms (unrolled by hand, as _add_rotor)
+    (mx, my, mz, hx, hy, hz, ixx, iyy, izz, ixy, ixz, iyz,
+     dxx, dyy, dzz, dxy, dxz, dyz) = acc
+    ca, sa = G[at(p + L.P_ARM_COS0 + i, l)], G[at(p + L.P_ARM_SIN0 + i, l)]
+    sal, cal = G[at(trig + i, l)], G[at(trig + 4 + i, l)]
+    rate = G[at(d + L.TILT0 + i, l)]
+    jn = jr * G[at(p + L.P_SPIN0 + i, l)] * G[at(d + L.ROTOR0 + i, l)]
+    ezx, ezy, ezz = sa * sal, -ca * sal, cal
+    # c = e_x x e_z, the rate of e_z per unit tilt rate
+    cx, cy, cz = sa * cal, -ca * cal, -sal
+    jq = jr * rate
+    return (mx + jn * ezx, my + jn * ezy, mz + jn * ezz,
+            hx - ja * rate * ca, hy - ja * rate * sa, hz,
+            ixx + jr * ezx * ezx, iyy + jr * ezy * ezy, izz - jr * sal * sal,
+            ixy + jr * ezx * ezy, ixz + jr * ezx * ezz, iyz + jr * ezy * ezz,
+            dxx + 2.0 * jq * cx * ezx, dyy + 2.0 * jq * cy * ezy, dzz + 2.0 * jq * cz * ezz,
+            dxy + jq * (cx * ezy + ezx * cy), dxz + jq * (cx * ezz + ezx * cz),
+            dyz + jq * (cy * ezz + ezy * cz))
+
+
+@jit_inline
+def rotor_group_action(G: np.ndarray, l: int, p: int, d: int, trig: int, w: int) -> None:
+    """The exact rotor groups' terms (``model.rotor_group_inertia``) added to the rotors'
+    action in rows ``w``, after ``actuator_wrench`` wrote it and the actuator rates in
+    ``d``; nothing for a vehicle without the option.
+
+    ``w[3:6] += sum_i J_p s_i dn_i/dt e_z,i``; ``w[6:9] += -sum_i J_alpha dalpha_i/dt
+    e_x,i`` (the tilt groups' momentum, so that ``omega x w[6:9]`` carries their
+    gyroscopic term); ``w[9:15]``: ``I(alpha) - diag(ixx, iyy, izz) = sum_i J_p (e_z,i
+    e_z,i^T - e3 e3^T)``, ``w[15:21]``: ``dI/dt = sum_i J_p dalpha_i/dt (c_i e_z,i^T + e_z,i
+    c_i^T)``, ``c_i = e_x,i x e_z,i``, each as ``xx, yy, zz, xy, xz, yz``. Every one of them
+    holds over a step in which the actuators are frozen (their rates are zero then)."""
+    if G[at(p + L.P_ROTOR_GROUP, l)] == 0.0:
+        return
+    jr, ja = G[at(p + L.P_JR, l)], G[at(p + L.P_JA, l)]
+    acc = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+           0.0, 0.0)
+    acc = _group_rotor(acc, G, l, p, d, trig, 0, jr, ja)
+    acc = _group_rotor(acc, G, l, p, d, trig, 1, jr, ja)
+    acc = _group_rotor(acc, G, l, p, d, trig, 2, jr, ja)
+    acc = _group_rotor(acc, G, l, p, d, trig, 3, jr, ja)
+    G[at(w + 3, l)] += acc[0]
+    G[at(w + 4, l)] += acc[1]
+    G[at(w + 5, l)] += acc[2]
+    G[at(w + 6, l)] += acc[3]
+    G[at(w + 7, l)] += acc[4]
+    G[at(w + 8, l)] += acc[5]
+    G[at(w + 9, l)], G[at(w + 10, l)], G[at(w + 11, l)] = acc[6], acc[7], acc[8]
+    G[at(w + 12, l)], G[at(w + 13, l)], G[at(w + 14, l)] = acc[9], acc[10], acc[11]
+    G[at(w + 15, l)], G[at(w + 16, l)], G[at(w + 17, l)] = acc[12], acc[13], acc[14]
+    G[at(w + 18, l)], G[at(w + 19, l)], G[at(w + 20, l)] = acc[15], acc[16], acc[17]
+
+
+@jit_inline
+def _group_rates(G: np.ndarray, l: int, p: int, w: int, w0: float, w1: float, w2: float,
+                 mx: float, my: float, mz: float) -> tuple[float, float, float]:
+    # domega/dt = I(alpha)^-1 (M - omega x (I(alpha) - diag) omega - dI/dt omega): M holds
+    # the moment with the diagonal inertia's omega x I omega taken off already; the 3x3
+    # solve by the adjugate (no loop, no library call)
+    a00 = G[at(p + L.P_IXX, l)] + G[at(w + 9, l)]
+    a11 = G[at(p + L.P_IYY, l)] + G[at(w + 10, l)]
+    a22 = G[at(p + L.P_IZZ, l)] + G[at(w + 11, l)]
+    a01, a02, a12 = G[at(w + 12, l)], G[at(w + 13, l)], G[at(w + 14, l)]
+    vx = G[at(w + 9, l)] * w0 + a01 * w1 + a02 * w2
+    vy = a01 * w0 + G[at(w + 10, l)] * w1 + a12 * w2
+    vz = a02 * w0 + a12 * w1 + G[at(w + 11, l)] * w2
+    d00, d11, d22 = G[at(w + 15, l)], G[at(w + 16, l)], G[at(w + 17, l)]
+    d01, d02, d12 = G[at(w + 18, l)], G[at(w + 19, l)], G[at(w + 20, l)]
+    mx -= w1 * vz - w2 * vy + d00 * w0 + d01 * w1 + d02 * w2
+    my -= w2 * vx - w0 * vz + d01 * w0 + d11 * w1 + d12 * w2
+    mz -= w0 * vy - w1 * vx + d02 * w0 + d12 * w1 + d22 * w2
+    c00, c11, c22 = a11 * a22 - a12 * a12, a00 * a22 - a02 * a02, a00 * a11 - a01 * a01
+    c01, c02, c12 = a02 * a12 - a01 * a22, a01 * a12 - a02 * a11, a01 * a02 - a00 * a12
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    return ((c00 * mx + c01 * my + c02 * mz) / det, (c01 * mx + c11 * my + c12 * mz) / det,
+            (c02 * mx + c12 * my + c22 * mz) / det)
+
+
+@jit_inline
 def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, ext: int, d: int,
-                          small_angle_possible: bool) -> None:
+                          rare: bool) -> None:
     """Position, velocity, attitude and rate slots of ``d`` under the rotors' action in rows
-    ``w`` (see ``actuator_wrench``) and the external wrench in rows ``ext``
-    (``layout.EXTERNAL``: world force, body force, body moment; ``-0.0`` where there is
-    none, which leaves every number as it is). ``small_angle_possible``: a compile-time
-    constant, False when no vehicle of the group uses the papers' eq. 9 kinematics (their
-    trig calls would keep the lane loop from vectorising)."""
+    ``w`` (see ``actuator_wrench``, ``rotor_group_action``) and the external wrench in rows
+    ``ext`` (``layout.EXTERNAL``: world force, body force, body moment; ``-0.0`` where there
+    is none, which leaves every number as it is). ``rare``: a compile-time constant, False
+    when no vehicle of the group uses the papers' eq. 9 kinematics (their trig calls would
+    keep the lane loop from vectorising) or the exact rotor groups; without them the code
+    for either is not compiled in."""
     qw, qx = G[at(x + L.QW, l)], G[at(x + L.QX, l)]
     qy, qz = G[at(x + L.QY, l)], G[at(x + L.QZ, l)]
     w0, w1, w2 = G[at(x + L.WX, l)], G[at(x + L.WY, l)], G[at(x + L.WZ, l)]
     bp, bq, br = w0, w1, w2
-    if small_angle_possible:
+    if rare:
         if G[at(p + L.P_SMALL_ANGLE, l)] != 0.0:
             phi, theta, _psi = quat_to_euler(qw, qx, qy, qz)
             bp, bq, br = body_rates_from_euler_rates(phi, theta, w0, w1, w2)
@@ -249,9 +348,13 @@ def rigid_body_derivative(G: np.ndarray, l: int, x: int, p: int, w: int, ext: in
         mx -= w1 * w2 * (izz - iyy)
         my -= w2 * w0 * (ixx - izz)
         mz -= w0 * w1 * (iyy - ixx)
-    G[at(d + L.WX, l)] = mx / ixx
-    G[at(d + L.WY, l)] = my / iyy
-    G[at(d + L.WZ, l)] = mz / izz
+    dwx, dwy, dwz = mx / ixx, my / iyy, mz / izz
+    if rare:
+        if G[at(p + L.P_ROTOR_GROUP, l)] != 0.0:
+            dwx, dwy, dwz = _group_rates(G, l, p, w, w0, w1, w2, mx, my, mz)
+    G[at(d + L.WX, l)] = dwx
+    G[at(d + L.WY, l)] = dwy
+    G[at(d + L.WZ, l)] = dwz
     G[at(d + L.QW, l)] = 0.5 * (-qx * bp - qy * bq - qz * br)
     G[at(d + L.QX, l)] = 0.5 * (qw * bp + qy * br - qz * bq)
     G[at(d + L.QY, l)] = 0.5 * (qw * bq + qz * bp - qx * br)
@@ -322,6 +425,7 @@ def _one_vehicle(x: np.ndarray, u: np.ndarray, P: np.ndarray) -> np.ndarray:
     tilt_sincos(G, 0, _X, _TRIG)
     tilt_sincos_fixup(G, 0, _X, _TRIG)
     actuator_wrench(G, 0, _X, _U, _P, _D, _TRIG, _WR)
+    rotor_group_action(G, 0, _P, _D, _TRIG, _WR)
     return G
 
 
@@ -340,7 +444,11 @@ def derivative(x: np.ndarray, u: np.ndarray, P: np.ndarray, dx: np.ndarray) -> N
 def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
                 out: np.ndarray) -> None:
     """Total rotor force and moment on the body (FRD, N and N m) into ``out[0:6]`` at body
-    rate ``omega`` (rad/s), gyroscopic and servo reaction terms included as the options say."""
+    rate ``omega`` (rad/s), gyroscopic and servo reaction terms included as the options say.
+
+    With ``model.rotor_group_inertia`` the moment also holds the tilt groups' gyroscopic
+    term, the rotors' acceleration reaction and ``-dI/dt omega``, so that
+    ``I(alpha) domega/dt = out[3:6] + external - omega x I(alpha) omega``."""
     G = _one_vehicle(x, u, P)
     w = np.empty(NACTION)
     store_rows(G, 0, _WR, w)
@@ -348,6 +456,10 @@ def body_wrench(x: np.ndarray, u: np.ndarray, P: np.ndarray, omega: np.ndarray,
     out[3] = w[3] + omega[1] * w[8] - omega[2] * w[7]
     out[4] = w[4] + omega[2] * w[6] - omega[0] * w[8]
     out[5] = w[5] + omega[0] * w[7] - omega[1] * w[6]
+    if P[L.P_ROTOR_GROUP] != 0.0:
+        out[3] -= w[15] * omega[0] + w[18] * omega[1] + w[19] * omega[2]
+        out[4] -= w[18] * omega[0] + w[16] * omega[1] + w[20] * omega[2]
+        out[5] -= w[19] * omega[0] + w[20] * omega[1] + w[17] * omega[2]
 
 
 @jit_alloc

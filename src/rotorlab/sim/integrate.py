@@ -19,13 +19,14 @@ from .._jit import jit_alloc, jit_inline
 from ..group import at, store_rows
 from ..group import NACTION
 from ..models.dynamics import (ONE, actuator_wrench, actuators_frozen, one_vehicle_group,
-                               rigid_body_derivative, tilt_sincos, tilt_sincos_fixup)
+                               rigid_body_derivative, rotor_group_action, tilt_sincos,
+                               tilt_sincos_fixup)
 
 
 
 @jit_inline
 def _action(G: np.ndarray, nl: int, x: int, u: int, p: int, d: int, trig: int,
-            w: int) -> None:
+            w: int, rare: bool) -> None:
     # the rotors' action of the state in rows x into rows w, actuator rates into rows d
     for l in range(nl):
         tilt_sincos(G, l, x, trig)
@@ -33,6 +34,9 @@ def _action(G: np.ndarray, nl: int, x: int, u: int, p: int, d: int, trig: int,
         tilt_sincos_fixup(G, l, x, trig)
     for l in range(nl):
         actuator_wrench(G, l, x, u, p, d, trig, w)
+    if rare:
+        for l in range(nl):
+            rotor_group_action(G, l, p, d, trig, w)
 
 
 @jit_inline
@@ -47,37 +51,38 @@ def _stage_state(G: np.ndarray, nl: int, x: int, k: int, h: float, tmp: int,
 @jit_inline
 def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, ext: int, k1: int,
               k2: int, k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
-              small_angle_possible: bool) -> None:
+              rare: bool) -> None:
     """Advance lanes ``0:nl`` of group array ``G`` by ``dt`` seconds: state rows ``x`` (in
     place), command ``u``, parameters ``p``, external wrench ``ext`` (held over the step;
     ``layout.EXTERNAL``); ``k1..k4``, ``tmp`` (``NX`` rows each),
     ``trig`` (8) and ``w`` (``NACTION``) are scratch.
 
-    ``frozen`` and ``small_angle_possible`` are compile-time constants (``rk4_group``
-    chooses). ``frozen``: no vehicle of the group has actuator dynamics, so the rotors'
+    ``frozen`` and ``rare`` are compile-time constants (``rk4_group`` chooses; ``rare``:
+    some vehicle of the group uses the eq. 9 kinematics or the exact rotor groups, see
+    ``rigid_body_derivative``). ``frozen``: no vehicle of the group has actuator dynamics, so the rotors'
     action on the body and the (zero) actuator rates are constant over the step: they are
     computed once, at its start, and reused in every stage, and the actuator slots are left
     as they are. The plant's derivative is ``models.dynamics.derivative``.
     """
     n = L.RIGID_END if frozen else L.NX
-    _action(G, nl, x, u, p, k1, trig, w)
+    _action(G, nl, x, u, p, k1, trig, w, rare)
     for l in range(nl):
-        rigid_body_derivative(G, l, x, p, w, ext, k1, small_angle_possible)
+        rigid_body_derivative(G, l, x, p, w, ext, k1, rare)
     _stage_state(G, nl, x, k1, 0.5 * dt, tmp, n)
     if not frozen:
-        _action(G, nl, tmp, u, p, k2, trig, w)
+        _action(G, nl, tmp, u, p, k2, trig, w, rare)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, ext, k2, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k2, rare)
     _stage_state(G, nl, x, k2, 0.5 * dt, tmp, n)
     if not frozen:
-        _action(G, nl, tmp, u, p, k3, trig, w)
+        _action(G, nl, tmp, u, p, k3, trig, w, rare)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, ext, k3, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k3, rare)
     _stage_state(G, nl, x, k3, dt, tmp, n)
     if not frozen:
-        _action(G, nl, tmp, u, p, k4, trig, w)
+        _action(G, nl, tmp, u, p, k4, trig, w, rare)
     for l in range(nl):
-        rigid_body_derivative(G, l, tmp, p, w, ext, k4, small_angle_possible)
+        rigid_body_derivative(G, l, tmp, p, w, ext, k4, rare)
     for i in range(n):
         for l in range(nl):
             G[at(x + i, l)] += dt / 6.0 * (G[at(k1 + i, l)] + 2.0 * G[at(k2 + i, l)]
@@ -96,13 +101,14 @@ def rk4_lanes(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, ext: in
 
 @jit_inline
 def group_flags(G: np.ndarray, nl: int, p: int) -> tuple[bool, bool]:
-    """``(frozen, small_angle_possible)`` of ``rk4_lanes`` for lanes ``0:nl``."""
+    """``(frozen, rare)`` of ``rk4_lanes`` for lanes ``0:nl``."""
     frozen = True
-    small = False
+    rare = False
     for l in range(nl):
         frozen = frozen and actuators_frozen(G, l, p)
-        small = small or G[at(p + L.P_SMALL_ANGLE, l)] != 0.0
-    return frozen, small
+        rare = (rare or G[at(p + L.P_SMALL_ANGLE, l)] != 0.0
+                or G[at(p + L.P_ROTOR_GROUP, l)] != 0.0)
+    return frozen, rare
 
 
 @jit_inline
@@ -110,7 +116,7 @@ def rk4_group(G: np.ndarray, nl: int, dt: float, x: int, u: int, p: int, ext: in
               k2: int, k3: int, k4: int, tmp: int, trig: int, w: int, frozen: bool,
               small: bool) -> None:
     """``rk4_lanes`` with its compile-time options chosen from the runtime ``frozen`` and
-    ``small`` (``group_flags``)."""
+    ``small`` (``group_flags``'s ``rare``)."""
     if frozen:
         if small:
             rk4_lanes(G, nl, dt, x, u, p, ext, k1, k2, k3, k4, tmp, trig, w, True, True)

@@ -1,7 +1,10 @@
 """Helpers shared by the plant tests (test_dynamics, test_errata): build a state vector from
-readable pieces, evaluate the plant's derivative, and the command that holds the actuators."""
+readable pieces, evaluate the plant's derivative, and the command that holds the actuators;
+the rotations about x and z written out."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -34,3 +37,15 @@ def state(euler=(0.0, 0.0, 0.0), omega=(0.0, 0.0, 0.0), n=(0.0,) * 4, alpha=(0.0
 def held(x: np.ndarray) -> np.ndarray:
     """The command that keeps the (ideal) actuators where the state has them."""
     return np.concatenate([x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4]])
+
+
+def rx(a: float) -> np.ndarray:
+    """The rotation by ``a`` rad about x, written out (not the package's)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rz(a: float) -> np.ndarray:
+    """The rotation by ``a`` rad about z, written out (not the package's)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

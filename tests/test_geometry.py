@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 import pytest
+from plant_states import rx as _rx
+from plant_states import rz as _rz
 
 from rotorlab import geometry, params
 from rotorlab import layout as L
@@ -20,16 +22,6 @@ from rotorlab.control import allocation
 from rotorlab.frames import euler_to_rotation
 
 RNG_SEED = 20240611
-
-
-def _rx(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def direct_rotor_wrench(i: int, n: float, alpha: float, l: float, kf: float,

@@ -18,10 +18,12 @@ from ._jit import jit_inline
 
 W = L.LANES
 
-NACTION = 9
+NACTION = 21
 """Length of the rotors' action ``w`` (``models.dynamics.actuator_wrench``): body force,
 moment without the body-rate part of the gyroscopic term, and the rotors' angular
-momentum."""
+momentum (9); then, written only with ``model.rotor_group_inertia``
+(``models.dynamics.rotor_group_action``), the tilt-dependent part of the inertia and its
+rate of change (6 each, symmetric)."""
 
 GROUP = L.Layout("group")
 G_X = GROUP.add("state", L.NX)
@@ -55,6 +57,9 @@ G_CACHE = GROUP.add("summary_cache", 7,
 G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
 G_ASCR = GROUP.add("allocation_scratch", 8,
                    doc="the constrained allocation's scratch, flat over the lanes")
+G_AWARM = GROUP.add("allocation_warm", 2 * L.NROTORS + 1,
+                    doc="the last saturated constrained update's z, then 1 (0: none), "
+                        "where the next one starts")
 G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
 G_MTRUE = GROUP.add("sensor_truth", L.NMEAS, doc="the true rigid-body state, kept while "
                     "the controller sees the measurement (rotorlab.sensors)")

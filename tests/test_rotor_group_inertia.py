@@ -225,6 +225,29 @@ def test_nine_body_angular_momentum_is_conserved_with_actuators_moving(servo):
     assert drift(off, 5e-4) > 1e-4
 
 
+def test_nine_body_angular_momentum_is_conserved_with_ideal_actuators():
+    # ideal rotors and servos: the integrator computes the rotors' action once per step
+    # (the frozen path); spinning rotors at fixed tilts on a tumbling body, no air
+    v = SKEWED.with_values(k_f=0.0, k_m=0.0)
+    x = np.zeros(L.NX)
+    x[L.QW:L.QZ + 1] = [0.8, -0.2, 0.4, 0.1]
+    x[L.QW:L.QZ + 1] /= np.linalg.norm(x[L.QW:L.QZ + 1])
+    x[L.WX:L.WZ + 1] = [-1.1, 0.9, 1.4]
+    u = np.array([500.0, 350.0, 620.0, 280.0, 0.4, -0.3, 0.1, -0.5])
+    x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4] = u[:4], u[4:]
+
+    def drift(model: params.ModelOptions, dt: float) -> float:   # over 1 s
+        steps = round(1.0 / dt)
+        traj = integrate_open_loop(x, u, params.pack(v, model), dt, steps)
+        Hs = np.array([momentum(v, s, actuator_rates(v, model, s, u))
+                       for s in traj[::steps // 40]])
+        return float(np.abs(Hs - Hs[0]).max() / np.linalg.norm(Hs[0]))
+
+    on = params.ModelOptions(rotor_group_inertia=True)
+    assert drift(on, 1e-3) < 1e-9
+    assert drift(params.ModelOptions(), 1e-3) > 1e-4
+
+
 def test_zero_tilt_and_still_actuators_change_nothing_but_the_rounding():
     # I(0) = diag(ixx, iyy, izz): at zero tilt with the actuators still, only the rounding
     # of the 3x3 solve differs

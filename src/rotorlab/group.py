@@ -58,8 +58,8 @@ G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: y
 G_ASCR = GROUP.add("allocation_scratch", 8,
                    doc="the constrained allocation's scratch, flat over the lanes")
 G_AWARM = GROUP.add("allocation_warm", 2 * L.NROTORS + 1,
-                    doc="the last saturated constrained update's z, then 1 (0: none), "
-                        "where the next one starts")
+                    doc="the last saturated constrained update's working set (its "
+                        "limits' indices), then their count (0: start cold)")
 G_OBS = GROUP.add("observation", L.NOBS, doc="layout.OBSERVATION, for observers")
 G_MTRUE = GROUP.add("sensor_truth", L.NMEAS, doc="the true rigid-body state, kept while "
                     "the controller sees the measurement (rotorlab.sensors)")

@@ -43,7 +43,8 @@ leaves it a line (one) or leaves it free, and ``z = z_f + Z y`` with orthonormal
 rate-limited tilt window makes a rotor's wedge thin and its two edges nearly parallel (the
 range-space form ``A_W H^-1 A_W^T`` lost 3 digits there). It starts from a feasible point
 (each rotor's sector centre moved toward ``A^+ w`` as far as its polygon allows), keeps
-every iterate feasible, and stops after ``max_iterations``: a vehicle's answer depends on its
+every iterate feasible (to ``1e-12 n_max^2``: a warm start's vertex, and the rounding of each
+step), and stops after ``max_iterations``: a vehicle's answer depends on its
 own numbers only, so it is bit-identical alone and in a batch, and a capped answer is still
 within the limits.
 
@@ -755,8 +756,8 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
 def _one_vehicle(w: np.ndarray, C: np.ndarray, tilt: np.ndarray, u: np.ndarray,
                  z: np.ndarray, diag: np.ndarray, warm: np.ndarray) -> None:
     # constrained_lane on a group of one vehicle in lane 0; u holds the pinv_clip command
-    # on entry (kept when the pseudo-inverse solution is within the limits), warm the
-    # G_AWARM rows on entry and on return
+    # on entry (kept when the pseudo-inverse solution is within the limits) and diag[NALLOC]
+    # its flags, warm the G_AWARM rows on entry and on return
     G = np.zeros(G_ROWS * W)
     for k in range(warm.shape[0]):
         G[at(G_AWARM + k, 0)] = warm[k]
@@ -768,6 +769,7 @@ def _one_vehicle(w: np.ndarray, C: np.ndarray, tilt: np.ndarray, u: np.ndarray,
         G[at(G_X + L.TILT0 + i, 0)] = tilt[i]
     for k in range(L.NU):
         G[at(G_U + k, 0)] = u[k]
+    G[at(G_CFLAGS, 0)] = diag[L.NALLOC]
     constrained_lane(G, 0)
     for k in range(L.NU):
         u[k] = G[at(G_U + k, 0)]
@@ -808,7 +810,7 @@ def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None,
     tilt-rate limit; default zero): the kernels' own code, on one vehicle. ``warm_start``:
     the previous update's result, whose working set the solve starts from, as the kernels
     do from one update to the next (default: a cold start)."""
-    w = np.ascontiguousarray(wrench, dtype=float).reshape(6)
+    w = np.array(wrench, dtype=float).reshape(6)
     C = np.ascontiguousarray(C, dtype=float).reshape(L.NC)
     t = np.zeros(L.NROTORS) if tilt is None else np.ascontiguousarray(tilt, dtype=float)
     if t.shape != (L.NROTORS,):
@@ -819,6 +821,8 @@ def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None,
     o = L.NALLOC_HEAD
     A = b[o:o + 48].reshape(6, 8)[:, :nv]
     pinv = b[o + 48:o + 96].reshape(8, 6)[:nv]
+    if nv == 4:
+        w[:2] = 0.0                 # the conventional vehicle's wrench, as rotor_commands has it
     z0 = pinv @ w
     # the pinv_clip command, kept where A^+ w is within the limits (the kernels' fast path)
     u = np.zeros(L.NU)
@@ -839,10 +843,10 @@ def allocate(wrench: np.ndarray, C: np.ndarray, tilt: np.ndarray | None = None,
     if warm_start is not None:
         ws = warm_start.working_set
         warm[:len(ws)], warm[-1] = ws, len(ws)
+    diag[L.NALLOC] = flags
     _one_vehicle(w, C, t, u, z, diag, warm)
     if diag[0] == STATUS_UNCONSTRAINED:
         z = z0
-        diag[L.NALLOC] = flags
     return AllocationResult(u=u, z=z, status=STATUS_NAMES[int(diag[0])],
                             iterations=int(diag[1]), force_error=float(diag[2]),
                             moment_error=float(diag[3]), flags=int(diag[L.NALLOC]),

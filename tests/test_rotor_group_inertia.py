@@ -195,6 +195,17 @@ def test_plant_equals_nine_body_newton_euler(vehicle, rotor, servo):
             atol=1e-12)
 
 
+def momentum_drift(v: params.VehicleParams, x: np.ndarray, u: np.ndarray,
+                   model: params.ModelOptions, dt: float) -> float:
+    """Largest change of the nine bodies' angular momentum over 1 s from ``x`` under the
+    held command ``u``, relative to its start."""
+    steps = round(1.0 / dt)
+    traj = integrate_open_loop(x, u, params.pack(v, model), dt, steps)
+    Hs = np.array([momentum(v, s, actuator_rates(v, model, s, u))
+                   for s in traj[::steps // 40]])
+    return float(np.abs(Hs - Hs[0]).max() / np.linalg.norm(Hs[0]))
+
+
 @pytest.mark.parametrize("servo", ["first_order", "second_order"])
 def test_nine_body_angular_momentum_is_conserved_with_actuators_moving(servo):
     # no air (k_f = k_m = 0): rotors spin up and down and servos swing, torques internal
@@ -210,19 +221,12 @@ def test_nine_body_angular_momentum_is_conserved_with_actuators_moving(servo):
     # tilt steps small enough that no servo reaches its rate limit (a kink RK4 steps over)
     u = np.array([600.0, 250.0, 500.0, 650.0, 0.12, -0.05, 0.17, 0.38])
 
-    def drift(model: params.ModelOptions, dt: float) -> float:   # over 1 s
-        steps = round(1.0 / dt)
-        traj = integrate_open_loop(x, u, params.pack(v, model), dt, steps)
-        Hs = np.array([momentum(v, s, actuator_rates(v, model, s, u))
-                       for s in traj[::steps // 40]])
-        return float(np.abs(Hs - Hs[0]).max() / np.linalg.norm(Hs[0]))
-
     # conserved to the integrator's accuracy: small, and of RK4's fourth order in dt
-    fine, coarse = drift(model, 5e-4), drift(model, 1e-3)
+    fine, coarse = momentum_drift(v, x, u, model, 5e-4), momentum_drift(v, x, u, model, 1e-3)
     assert fine < 1e-8 and coarse / fine > 10.0, (fine, coarse)
     # without the option the same motion does not keep it (the test has teeth)
     off = params.ModelOptions(rotor_model="first_order", servo_model=servo)
-    assert drift(off, 5e-4) > 1e-4
+    assert momentum_drift(v, x, u, off, 5e-4) > 1e-4
 
 
 def test_nine_body_angular_momentum_is_conserved_with_ideal_actuators():
@@ -236,16 +240,9 @@ def test_nine_body_angular_momentum_is_conserved_with_ideal_actuators():
     u = np.array([500.0, 350.0, 620.0, 280.0, 0.4, -0.3, 0.1, -0.5])
     x[L.ROTOR0:L.ROTOR0 + 4], x[L.TILT0:L.TILT0 + 4] = u[:4], u[4:]
 
-    def drift(model: params.ModelOptions, dt: float) -> float:   # over 1 s
-        steps = round(1.0 / dt)
-        traj = integrate_open_loop(x, u, params.pack(v, model), dt, steps)
-        Hs = np.array([momentum(v, s, actuator_rates(v, model, s, u))
-                       for s in traj[::steps // 40]])
-        return float(np.abs(Hs - Hs[0]).max() / np.linalg.norm(Hs[0]))
-
     on = params.ModelOptions(rotor_group_inertia=True)
-    assert drift(on, 1e-3) < 1e-9
-    assert drift(params.ModelOptions(), 1e-3) > 1e-4
+    assert momentum_drift(v, x, u, on, 1e-3) < 1e-9
+    assert momentum_drift(v, x, u, params.ModelOptions(), 1e-3) > 1e-4
 
 
 def test_zero_tilt_and_still_actuators_change_nothing_but_the_rounding():

@@ -726,6 +726,28 @@ def _command_error(G: np.ndarray, l: int) -> None:
 
 
 @jit_inline
+def _law_command_within_limits(G: np.ndarray, l: int) -> bool:
+    # the control law's command (A^+ w through tilt_commands / rotor_commands) clipped
+    # nothing, every speed is at or above the lower limit and, with the tilt-rate limit,
+    # every tilt within its window: A^+ w is within the limits (constrained_lane's own
+    # check, but for the rounding of a comparison at the very boundary, which then solves)
+    c = G_C + L.CM_ALLOC
+    rmin = G[at(c + L.CA_RMIN, l)]
+    step = G[at(c + L.CA_RATE, l)] * G[at(G_C + L.CM_PERIOD, l)]
+    if int(G[at(c + L.CA_NV, l)]) != 8:
+        step = 0.0
+    u, x = G_U + L.CMD_ROTOR0, G_X + L.TILT0
+    t = G_U + L.CMD_TILT0
+    n0, n1 = G[at(u, l)], G[at(u + 1, l)]
+    n2, n3 = G[at(u + 2, l)], G[at(u + 3, l)]
+    d0, d1 = abs(G[at(t, l)] - G[at(x, l)]), abs(G[at(t + 1, l)] - G[at(x + 1, l)])
+    d2, d3 = abs(G[at(t + 2, l)] - G[at(x + 2, l)]), abs(G[at(t + 3, l)] - G[at(x + 3, l)])
+    within_rate = step <= 0.0 or (d0 <= step and d1 <= step and d2 <= step and d3 <= step)
+    return ((int(G[at(G_CFLAGS, l)]) & SAT_FLAGS) == 0 and within_rate
+            and min(min(n0 * n0, n1 * n1), min(n2 * n2, n3 * n3)) > rmin)
+
+
+@jit_inline
 def allocation_pass(G: np.ndarray, nl: int) -> None:
     """After a control law's update of lanes ``0:nl``: the constrained allocation of the
     lanes whose controller vector asks for it (their command replaced), and every lane's
@@ -747,9 +769,19 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
             if G[at(m, l)] == 0.0 and (int(G[at(G_CFLAGS, l)]) & SAT_FLAGS) != 0:
                 _command_error(G, l)
     if constrained:
+        # first, where the law's own pseudo-inverse command shows A^+ w within the limits:
+        # no solve (the common case: this check vectorises, constrained_lane does not)
+        nw = G_AWARM + 2 * L.NROTORS
+        solve = False
         for l in range(nl):
-            if G[at(m, l)] != 0.0:
-                constrained_lane(G, l)
+            inside = G[at(m, l)] != 0.0 and _law_command_within_limits(G, l)
+            G[at(nw, l)] = 0.0 if inside else G[at(nw, l)]
+            G[at(G_ALLOC + 1, l)] = 0.0 if inside or G[at(m, l)] == 0.0 else 1.0
+            solve = solve or G[at(G_ALLOC + 1, l)] != 0.0
+        if solve:
+            for l in range(nl):
+                if G[at(G_ALLOC + 1, l)] != 0.0:
+                    constrained_lane(G, l)
 
 
 @jit_alloc

@@ -77,6 +77,8 @@ kernel is called, it prints nothing. ``ROTORLAB_QUIET=1`` silences it.
 from __future__ import annotations
 
 import ast
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
@@ -85,7 +87,7 @@ import tempfile
 import time
 import types as pytypes
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import llvmlite.binding
 
@@ -402,6 +404,48 @@ def _install_locator() -> bool:
         classes.insert(0, _KernelLocator)
     return True
 
+
+@contextlib.contextmanager
+def _index_lock(index_path: str) -> Iterator[None]:
+    # an exclusive lock on a file beside a cache index, held while one process reads or
+    # writes the index and its data file (a cache folder without its directory yet: none)
+    try:
+        f = open(index_path + ".lock", "a")
+    except OSError:
+        yield
+        return
+    with f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def _install_index_lock() -> None:
+    """numba's cache saves an overload in three steps (read the index, pick a free data file
+    name, write the index, then the data) with no lock, so two processes compiling two
+    overloads of one kernel at once (the test suite's two workers, a run beside them) can
+    leave the index naming one overload and its data file holding the other's machine
+    code, which a later process then loads and runs. Each save and load takes the index's
+    lock, so they happen one at a time."""
+    cls = getattr(numba.core.caching, "IndexDataCacheFile", None)
+    if cls is None or getattr(cls, "_rotorlab_locked", False):
+        return
+    save, load = cls.save, cls.load
+
+    def locked_save(self: Any, key: Any, data: Any) -> None:
+        with _index_lock(self._index_path):
+            save(self, key, data)
+
+    def locked_load(self: Any, key: Any) -> Any:
+        with _index_lock(self._index_path):
+            return load(self, key)
+
+    cls.save, cls.load, cls._rotorlab_locked = locked_save, locked_load, True
+
+
+_install_index_lock()
 
 if not _install_locator() or not os.environ.get("NUMBA_CACHE_DIR"):
     # other numba code (plug-ins outside the package) caches beside rotorlab's kernels, as

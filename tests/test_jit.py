@@ -4,6 +4,7 @@ that need numba compile a two-line function."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import textwrap
 from pathlib import Path
@@ -294,3 +295,63 @@ def test_no_notice_for_a_run_that_fails_its_checks(monkeypatch: pytest.MonkeyPat
     with pytest.raises((ConfigError, ValueError)):
         S.simulate(load_scenario("tilt-stabilize"), duration=-1.0)
     assert calls == []
+
+
+_TWO_CLOSURES = '''
+import numba
+
+def make(c):
+    @numba.njit
+    def helper(x):
+        s = 0.0
+        for i in range(int(x)):
+{body}
+        return s
+    return helper
+
+h1 = make(1.0)
+h2 = make(2.0)
+
+@numba.njit(cache=True)
+def f(x):
+    return h1(x) + h1(x + 1.0) + h1(x + 2.0)
+'''
+
+_LATER_PROCESS = '''
+import sys
+if sys.argv[2] == "rotorlab":
+    import rotorlab  # noqa: F401
+import numba
+import twoclosures as m
+for i in range(int(sys.argv[1])):    # compile this many functions first
+    exec(f"@numba.njit\\ndef d{i}(x): return x\\nd{i}(1.0)")
+m.h2(10.0)                          # compiled here: one of the two closures
+print(repr(m.f(10.0)))              # loaded from the first process's cache
+'''
+
+
+def test_a_cached_kernel_calls_its_own_callees_beside_a_fresh_twin(tmp_path: Path) -> None:
+    # numba numbers every compiled function from 1 in each process and names its machine
+    # code by qualified name, argument types and that number: two closures of one factory
+    # can get one name in two processes. A process that compiled one of them and then
+    # loads a cached caller of the other ran the body it had (numba issue 10486); rotorlab
+    # numbers from a random start per process (``_jit._install_process_uids``)
+    import subprocess
+    import sys
+
+    body = "\n".join(f"            s = s * 1.0000001 + ((i * {k}) % 13) * c - s * 1e-12"
+                     for k in range(1, 120))       # too large for LLVM to inline
+    (tmp_path / "twoclosures.py").write_text(_TWO_CLOSURES.format(body=body))
+    (tmp_path / "later.py").write_text(_LATER_PROCESS)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "c")}
+
+    def run(*args: str) -> float:
+        out = subprocess.run([sys.executable, *args], cwd=tmp_path, env=env, text=True,
+                             capture_output=True, check=True).stdout
+        return float(out.strip().splitlines()[-1])
+
+    # the first process: plain numba, h1 and f compiled, f cached
+    want = run("-c", "import twoclosures as m; print(repr(m.f(10.0)))")
+    plain = [run("later.py", str(n), "numba") for n in range(3)]
+    assert any(v != want for v in plain)         # the collision, with numba's own numbers
+    assert [run("later.py", str(n), "rotorlab") for n in range(3)] == [want] * 3

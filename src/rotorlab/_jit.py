@@ -80,8 +80,10 @@ import ast
 import contextlib
 import fcntl
 import hashlib
+import itertools
 import json
 import os
+import secrets
 import sys
 import tempfile
 import time
@@ -97,6 +99,7 @@ import llvmlite.binding
 os.environ.setdefault("NUMBA_DISABLE_INTEL_SVML", "1")
 
 import numba  # noqa: E402
+import numba.core.bytecode  # noqa: E402
 import numba.core.caching  # noqa: E402
 
 if numba.config.USING_SVML:         # numba was imported before rotorlab: switch SVML off
@@ -446,6 +449,28 @@ def _install_index_lock() -> None:
 
 
 _install_index_lock()
+
+
+def _install_process_uids() -> None:
+    """numba names each compiled function's machine code after its qualified name, its
+    argument types and a number from a counter that starts at 1 in every process
+    (``FunctionIdentity._unique_ids``). Two processes that compile in different orders give
+    one name to two different functions: the closures ``sim.dispatch`` generates share a
+    qualified name and argument types, and differ only by what they call. A process that
+    has compiled one of them and then loads a cached kernel that holds the other calls the
+    body it already has, and the kernel computes something else. A cold test run showed
+    it: 15 batch-against-single tests failed in one worker, each batch vehicle flown by
+    another controller's law. Counting from a random 64-bit start per process makes the
+    names of two processes differ (numba issue 10486); within one process they stay
+    distinct as before. Only the names change: the cache's index keys do not contain them."""
+    ident = getattr(numba.core.bytecode, "FunctionIdentity", None)
+    if ident is None or getattr(ident, "_rotorlab_uids", False):
+        return
+    ident._unique_ids = itertools.count(secrets.randbits(64) << 20)
+    ident._rotorlab_uids = True
+
+
+_install_process_uids()
 
 if not _install_locator() or not os.environ.get("NUMBA_CACHE_DIR"):
     # other numba code (plug-ins outside the package) caches beside rotorlab's kernels, as

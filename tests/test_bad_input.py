@@ -359,7 +359,9 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, monkeypatch, no_simul
     assert rc == 2, (rc, err[:2000])
     assert_one_line(err, *named)
     assert not (tmp_path / "out_dir").exists() and not (tmp_path / "out").exists()
-    assert time.perf_counter() - t0 < 60  # refused before any long work
+    # a guard against the refused work starting (a billion steps, a million-element list:
+    # hours), not a speed figure: linearize's cold compile alone took 116 s under load 5
+    assert time.perf_counter() - t0 < 600
 
 
 def test_the_out_checks_create_nothing(capsys, tmp_path, monkeypatch, no_simulation):

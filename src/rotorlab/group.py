@@ -57,6 +57,11 @@ G_CACHE = GROUP.add("summary_cache", 7,
 G_SCRATCH = GROUP.add("control_scratch", 4, doc="a control law's scratch (SMC: yaw trig)")
 G_ASCR = GROUP.add("allocation_scratch", 8,
                    doc="the constrained allocation's scratch, flat over the lanes")
+G_ASOLVE = GROUP.add("allocation_solve",
+                     doc="1 where this update's constrained allocation goes on to "
+                         "constrained_lane (the control law's command did not show A^+ w "
+                         "within the limits), else 0: written and read within "
+                         "control.constrained.allocation_pass")
 G_AWARM = GROUP.add("allocation_warm", 2 * L.NROTORS + 1,
                     doc="the last saturated constrained update's working set (its "
                         "limits' indices), then their count (0: start cold)")

@@ -74,8 +74,8 @@ from .. import validation as V
 from .._jit import jit_alloc, jit_inline
 from ..errors import ConfigError
 from ..geometry import wrench_matrix
-from ..group import (G_ALLOC, G_ASCR, G_AWARM, G_C, G_CFLAGS, G_ROWS, G_U, G_WREQ, G_X,
-                     GROUP, W, at)
+from ..group import (G_ALLOC, G_ASCR, G_ASOLVE, G_AWARM, G_C, G_CFLAGS, G_ROWS, G_U,
+                     G_WREQ, G_X, GROUP, W, at)
 from .allocation import (FLAG_NO_THRUST, FLAG_ROTOR_FLOOR, FLAG_ROTOR_LIMIT,
                          FLAG_TILT_LIMIT, allocate_tilt, mix_conventional)
 
@@ -776,11 +776,11 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
         for l in range(nl):
             inside = G[at(m, l)] != 0.0 and _law_command_within_limits(G, l)
             G[at(nw, l)] = 0.0 if inside else G[at(nw, l)]
-            G[at(G_ALLOC + 1, l)] = 0.0 if inside or G[at(m, l)] == 0.0 else 1.0
-            solve = solve or G[at(G_ALLOC + 1, l)] != 0.0
+            G[at(G_ASOLVE, l)] = 0.0 if inside or G[at(m, l)] == 0.0 else 1.0
+            solve = solve or G[at(G_ASOLVE, l)] != 0.0
         if solve:
             for l in range(nl):
-                if G[at(G_ALLOC + 1, l)] != 0.0:
+                if G[at(G_ASOLVE, l)] != 0.0:
                     constrained_lane(G, l)
 
 

@@ -339,11 +339,22 @@ def _column(G: np.ndarray, k: int, va: int, vb: int, da: float, db: float) -> in
 
 
 @jit_inline
+def _face(G: np.ndarray, i: int) -> tuple[float, float, float, float]:
+    """Constraint ``i``'s line ``a . z = b`` on its rotor's variables (``z`` in
+    rad^2/s^2): ``(a0, a1, b, |a|^2)``, ``a1 = 0`` on a conventional rotor. A rotor with
+    one working-set member has its fixed part at the line's foot ``b a / |a|^2``
+    (``_equality_step``) and its warm start at the cold start's projection onto the line
+    (``_warm_rotor``); one with two, at their ``_vertex``."""
+    j = _S_CON + 6 * i
+    a0, a1 = G[_sc(j + 2)], G[_sc(j + 3)]
+    return a0, a1, G[_sc(j + 4)], a0 * a0 + a1 * a1
+
+
+@jit_inline
 def _vertex(G: np.ndarray, i1: int, i2: int) -> tuple[float, float]:
     # intersection of constraints i1 and i2 (one rotor's two variables)
-    j, k = _S_CON + 6 * i1, _S_CON + 6 * i2
-    a0, a1, b = G[_sc(j + 2)], G[_sc(j + 3)], G[_sc(j + 4)]
-    c0, c1, e = G[_sc(k + 2)], G[_sc(k + 3)], G[_sc(k + 4)]
+    a0, a1, b, _ = _face(G, i1)
+    c0, c1, e, _ = _face(G, i2)
     det = a0 * c1 - a1 * c0
     return (b * c1 - a1 * e) / det, (a0 * e - b * c0) / det
 
@@ -368,10 +379,8 @@ def _equality_step(G: np.ndarray, l: int, hv: int, nv: int, m: int) -> bool:
                 G[_sc(_S_ZF + v1)] = 0.0
                 ncol = _column(G, ncol, v1, v1, 1.0, 0.0)
         elif q2 < 0:
-            j = _S_CON + 6 * int(G[_sc(_S_WL + q1)])
-            c0, c1, b = G[_sc(j + 2)], G[_sc(j + 3)], G[_sc(j + 4)]
+            c0, c1, b, nn = _face(G, int(G[_sc(_S_WL + q1)]))
             if tilt:
-                nn = c0 * c0 + c1 * c1
                 G[_sc(_S_ZF + v0)] = b * c0 / nn
                 G[_sc(_S_ZF + v1)] = b * c1 / nn
                 r = math.sqrt(nn)
@@ -450,13 +459,11 @@ def _multipliers(G: np.ndarray, l: int, hv: int, nv: int, m: int) -> None:
         g1 = G[_sc(_S_GR + v1)] if tilt else 0.0
         if q1 < 0:
             continue
-        j = _S_CON + 6 * int(G[_sc(_S_WL + q1)])
-        a0, a1 = G[_sc(j + 2)], G[_sc(j + 3)]
+        a0, a1, _b, nn = _face(G, int(G[_sc(_S_WL + q1)]))
         if q2 < 0:
-            G[_sc(_S_LAM + q1)] = (g0 * a0 + g1 * a1) / (a0 * a0 + a1 * a1)
+            G[_sc(_S_LAM + q1)] = (g0 * a0 + g1 * a1) / nn
         else:
-            k = _S_CON + 6 * int(G[_sc(_S_WL + q2)])
-            c0, c1 = G[_sc(k + 2)], G[_sc(k + 3)]
+            c0, c1, _e, _nc = _face(G, int(G[_sc(_S_WL + q2)]))
             det = a0 * c1 - a1 * c0
             G[_sc(_S_LAM + q1)] = (g0 * c1 - g1 * c0) / det
             G[_sc(_S_LAM + q2)] = (a0 * g1 - a1 * g0) / det
@@ -544,11 +551,9 @@ def _warm_rotor(G: np.ndarray, first: int, last: int, v0: int, v1: int, mp: int,
     if q2 >= 0:
         x0, x1 = _vertex(G, q1, q2)
     else:
-        j = _S_CON + 6 * q1
-        c0, c1 = G[_sc(j + 2)], G[_sc(j + 3)]
-        nn = c0 * c0 + c1 * c1
+        c0, c1, b, nn = _face(G, q1)
         z1 = G[_sc(_S_Z + v1)] if v1 != v0 else 0.0
-        e = (c0 * G[_sc(_S_Z + v0)] + c1 * z1 - G[_sc(j + 4)]) / nn
+        e = (c0 * G[_sc(_S_Z + v0)] + c1 * z1 - b) / nn
         x0, x1 = G[_sc(_S_Z + v0)] - e * c0, z1 - e * c1
     if not (math.isfinite(x0) and math.isfinite(x1)):
         return m

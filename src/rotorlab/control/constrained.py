@@ -33,7 +33,10 @@ null space), preferring low rotor effort among equally good wrenches.
 
 **Fast path.** When the pseudo-inverse solution ``A^+ w`` lies in the true sectors (or the
 box), it is the answer, exactly as ``pinv_clip`` gives it (status ``unconstrained``). Only
-otherwise is the QP solved.
+otherwise is the QP solved. ``_pinv_within_limits`` decides, on ``A^+ w`` itself; in the
+kernels, the lanes whose control law's own command (the same ``A^+ w``) already shows it
+within the limits skip even that (``_law_command_within_limits``, a cheap test over the
+lanes).
 
 **Solver.** Nocedal & Wright's primal active-set method (Numerical Optimization, 2nd ed.,
 Algorithm 16.3), each equality-constrained step by the null-space method: every limit acts
@@ -297,6 +300,54 @@ def _tilt_polygon(G: np.ndarray, n: int, i: int, lo: float, hi: float, R: float,
         tc = 0.5 * (lo + hi)
         n = _con(G, n, v0, v1, math.sin(tc), math.cos(tc), rmin, _INNER)
     return n
+
+
+@jit_inline
+def _tilt_window(G: np.ndarray, l: int, i: int, amax: float,
+                 step: float) -> tuple[float, float]:
+    """Rotor ``i``'s tilt window ``(lo, hi)`` in lane ``l``, rad: ``[-amax, amax]`` and,
+    with the tilt-rate limit (``step > 0``: the largest tilt change in one update, rad),
+    within ``step`` of the tilt now (``G_X``); at least ``MIN_WINDOW`` wide."""
+    lo, hi = -amax, amax
+    if step > 0.0:
+        a = G[at(G_X + L.TILT0 + i, l)]
+        lo, hi = max(lo, a - step), min(hi, a + step)
+        if lo > hi - MIN_WINDOW:          # the tilt is at or past its limit
+            hi = min(max(a, -amax + MIN_WINDOW), amax)
+            lo = hi - MIN_WINDOW
+    return lo, hi
+
+
+@jit_inline
+def _pinv_within_limits(G: np.ndarray, l: int, pv: int, nv: int, R: float, rmin: float,
+                        amax: float, step: float) -> bool:
+    """Whether lane ``l``'s pseudo-inverse solution ``A^+ w`` lies within the true limits
+    (each tilting rotor's annular sector, each conventional rotor's box): the fast path's
+    decision, made on ``A^+ w`` itself (``constrained_lane``, and so ``allocate``). Writes
+    ``A^+ w`` (rad^2/s^2) to scratch ``_S_ZT``, the solver's start target, and on the
+    tilt-rotor every rotor's tilt window (``_tilt_window``) to ``_S_WIN``, which the
+    polygons and the commands use. ``pv``: the first row of ``A^+`` (8 x 6, row-major) in
+    the controller vector; ``nv``: 8 (tilt-rotor) or 4; ``R``, ``rmin``: the upper and lower
+    limits of ``n^2``, rad^2/s^2; ``amax``, ``step``: the tilt limit and the largest tilt
+    change in one update (0: none), rad."""
+    for r in range(nv):
+        s = 0.0
+        for k in range(6):
+            s += G[at(pv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
+        G[_sc(_S_ZT + r)] = s
+    within = True
+    for i in range(L.NROTORS):
+        if nv == 8:
+            lo, hi = _tilt_window(G, l, i, amax, step)
+            G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)] = lo, hi
+            if within:                        # past the first rotor outside, windows only
+                nl, nvv = G[_sc(_S_ZT + 2 * i)], G[_sc(_S_ZT + 2 * i + 1)]
+                r2 = math.sqrt(nl * nl + nvv * nvv)
+                within = r2 <= R and r2 >= rmin and lo <= math.atan2(nl, nvv) <= hi
+        elif within:
+            s = G[_sc(_S_ZT + i)]
+            within = rmin <= s <= R
+    return within
 
 
 @jit_inline
@@ -592,34 +643,9 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
     amax = G[at(G_C + L.CM_TILT_MAX, l)]
     R = nmax * nmax
     tilt = nv == 8
-    # the pseudo-inverse solution z0 = A^+ w
-    for r in range(nv):
-        s = 0.0
-        for k in range(6):
-            s += G[at(pv + 6 * r + k, l)] * G[at(G_WREQ + k, l)]
-        G[_sc(_S_ZT + r)] = s
-    # whether A^+ w is within the limits (each rotor's tilt window kept for what follows):
     # the common case returns here, before the polygons are built
-    feasible = True
-    for i in range(L.NROTORS):
-        if tilt:
-            lo, hi = -amax, amax
-            if step > 0.0:
-                a = G[at(G_X + L.TILT0 + i, l)]
-                lo, hi = max(lo, a - step), min(hi, a + step)
-                if lo > hi - MIN_WINDOW:          # the tilt is at or past its limit
-                    hi = min(max(a, -amax + MIN_WINDOW), amax)
-                    lo = hi - MIN_WINDOW
-            G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)] = lo, hi
-            nl, nvv = G[_sc(_S_ZT + 2 * i)], G[_sc(_S_ZT + 2 * i + 1)]
-            r2 = math.sqrt(nl * nl + nvv * nvv)
-            ang = math.atan2(nl, nvv)
-            feasible = feasible and r2 <= R and r2 >= rmin and lo <= ang <= hi
-        else:
-            s = G[_sc(_S_ZT + i)]
-            feasible = feasible and rmin <= s <= R
     a0 = G_ALLOC
-    if feasible:
+    if _pinv_within_limits(G, l, pv, nv, R, rmin, amax, step):
         G[at(a0, l)], G[at(a0 + 1, l)] = STATUS_UNCONSTRAINED, 0.0
         G[at(a0 + 2, l)], G[at(a0 + 3, l)] = 0.0, 0.0
         G[at(G_AWARM + 8, l)] = 0.0         # the next saturated update starts cold
@@ -732,10 +758,17 @@ def _command_error(G: np.ndarray, l: int) -> None:
 
 @jit_inline
 def _law_command_within_limits(G: np.ndarray, l: int) -> bool:
-    # the control law's command (A^+ w through tilt_commands / rotor_commands) clipped
-    # nothing, every speed is at or above the lower limit and, with the tilt-rate limit,
-    # every tilt within its window: A^+ w is within the limits (constrained_lane's own
-    # check, but for the rounding of a comparison at the very boundary, which then solves)
+    """Whether lane ``l``'s control law's own command (``A^+ w`` through ``tilt_commands``
+    or ``rotor_commands``, in ``G_U``) shows ``A^+ w`` within the limits: it clipped
+    nothing, every speed is above the lower limit and, with the tilt-rate limit, every tilt
+    within one update's step of the tilt now. ``_pinv_within_limits`` asks the same of
+    ``A^+ w`` itself and is the decision; this cheaper form, on numbers the law has already
+    computed, vectorises over the lanes, and ``allocation_pass`` uses it only to let a lane
+    keep the law's command without going on to ``constrained_lane`` (which then decides
+    the others). The two can differ only at the very boundary of a limit (rounding: the
+    law's own products, ``n = |z_i|^(1/2)`` and ``atan2``; the floor is strict here) and
+    where ``_tilt_window`` widens a window narrower than ``MIN_WINDOW`` (a step below
+    ``MIN_WINDOW / 2``)."""
     c = G_C + L.CM_ALLOC
     rmin = G[at(c + L.CA_RMIN, l)]
     step = G[at(c + L.CA_RATE, l)] * G[at(G_C + L.CM_PERIOD, l)]
@@ -775,7 +808,8 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
                 _command_error(G, l)
     if constrained:
         # first, where the law's own pseudo-inverse command shows A^+ w within the limits:
-        # no solve (the common case: this check vectorises, constrained_lane does not)
+        # no constrained_lane (the common case: this check vectorises over the lanes,
+        # constrained_lane's _pinv_within_limits does not); it decides the others
         nw = G_AWARM + 2 * L.NROTORS
         solve = False
         for l in range(nl):

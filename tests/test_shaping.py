@@ -1,5 +1,6 @@
 """Reference shaping (``[reference.shaping] type = "min_jerk"``): the setpoint's
-minimum-jerk segment from the initial position, against the quintic written out here.
+minimum-jerk segments from the initial position and attitude, and an attitude square
+wave's shaped steps, against the quintic written out here.
 
 * the reference the kernels give (``sim.results.reference_at``, the function the closed
   loop calls) equals ``p0 + (p1 - p0) (10 s^3 - 15 s^4 + 6 s^5)`` and its first two
@@ -9,6 +10,8 @@ minimum-jerk segment from the initial position, against the quintic written out 
 * the segment joins the start and the held setpoint continuously;
 * without shaping every built-in scenario's reference vector, hence its flight, is the
   step it was; with shaping a large step saturates the rotors less, or not at all;
+* the attitude square wave's shaped steps are the sum of three quintic steps per axis,
+  each with its own duration, and meet the angular limits on a grid;
 * bad shaping keys are one-line errors from a file, from ``--set`` and from Python.
 """
 
@@ -68,7 +71,7 @@ def test_the_reference_is_the_quintic_with_the_limited_duration(v, a) -> None:
     np.testing.assert_allclose(r[:, L.R_POS0:L.R_POS0 + 3], pos, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r[:, L.R_VEL0:L.R_VEL0 + 3], vel, rtol=0, atol=1e-12)
     np.testing.assert_allclose(r[:, L.R_ACC0:L.R_ACC0 + 3], acc, rtol=0, atol=1e-12)
-    # the attitude steps (no room for its own segment) and its derivatives stay zero
+    # without the attitude's limits the attitude steps and its derivatives stay zero
     np.testing.assert_array_equal(r[:, L.R_ATT0:L.R_ATT0 + 3], np.tile([0, 0, 0.2], (997, 1)))
     np.testing.assert_array_equal(r[:, L.R_ATT_RATE0:], 0.0)
 
@@ -163,6 +166,108 @@ def test_random_targets_and_batch_starts_keep_the_segment_from_each_start() -> N
     np.testing.assert_allclose(b.r[:, 0, L.R_POS0:L.R_POS0 + 3], starts, atol=1e-14)
 
 
+def _angular(w_deg: float, a_deg: float) -> rl.MinJerk:
+    return rl.MinJerk(angular_speed_max=math.radians(w_deg),
+                      angular_acceleration_max=math.radians(a_deg))
+
+
+def test_a_setpoints_attitude_follows_its_own_segment_from_the_initial_attitude() -> None:
+    att0, att1 = np.array([0.1, -0.2, 0.3]), np.array([0.0, 0.0, 1.2])
+    sh = rl.MinJerk(speed_max=2.0, acceleration_max=3.0, angular_speed_max=0.5,
+                    angular_acceleration_max=2.0)
+    sc = rl.Scenario(vehicle=rl.load_preset("paper2"), controller=rl.LQRConfig(),
+                     reference=rl.Setpoint(position=tuple(TARGET), attitude=tuple(att1),
+                                           shaping=sh),
+                     initial=rl.Initial(position=tuple(START), attitude=tuple(att0)))
+    T = _duration(float(np.linalg.norm(TARGET - START)), 2.0, 3.0)
+    Ta = _duration(float(np.linalg.norm(att1 - att0)), 0.5, 2.0)
+    assert Ta != T
+    t = np.linspace(0.0, max(T, Ta) + 1.0, 1201)
+    r = _ref(sc, t)
+    pos, vel, acc = _quintic(t, START, TARGET, T)
+    np.testing.assert_allclose(r[:, L.R_POS0:L.R_POS0 + 3], pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r[:, L.R_ACC0:L.R_ACC0 + 3], acc, rtol=0, atol=1e-12)
+    ang, rate, aacc = _quintic(t, att0, att1, Ta)
+    np.testing.assert_allclose(r[:, L.R_ATT0:L.R_ATT0 + 3], ang, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(r[:, L.R_ATT_RATE0:L.R_ATT_RATE0 + 3], rate, rtol=0,
+                               atol=1e-13)
+    np.testing.assert_allclose(r[:, L.R_ATT_ACC0:L.R_ATT_ACC0 + 3], aacc, rtol=0,
+                               atol=1e-12)
+    # the attitude's limits alone: the position steps, the attitude is shaped
+    only = dataclasses.replace(sc.reference, shaping=_angular(30.0, 120.0))
+    Rp = sc.reference_spec.pack(only, start=(START, att0))
+    r = reference_at(SETPOINT, Rp[None], np.array([0.0]))[0]
+    np.testing.assert_array_equal(r[L.R_POS0:L.R_POS0 + 3], TARGET)
+    np.testing.assert_allclose(r[L.R_ATT0:L.R_ATT0 + 3], att0, atol=1e-15)
+
+
+def _square(t: np.ndarray, amp: float, period: float, axes: tuple[int, ...], t1: float,
+            t2: float) -> tuple[np.ndarray, ...]:
+    # three quintic steps per enabled axis j from t_j = j period: +A over t1 at t_j and
+    # at t_j + period, -2A over t2 at t_j + period / 2
+    out = [np.zeros((len(t), 3)) for _ in range(3)]
+    for j, k in enumerate(axes):
+        for t0, d, T in ((j * period, amp, t1), (j * period + period / 2, -2 * amp, t2),
+                         ((j + 1) * period, amp, t1)):
+            x = np.zeros((len(t), 1))
+            p, v, a = _quintic(t - t0, x, x + d, T)
+            for o, q in zip(out, (p, v, a)):
+                o[:, k] += q[:, 0]
+    return tuple(out)
+
+
+@pytest.mark.parametrize("w, a", [(90.0, 900.0), (400.0, 180.0)],
+                         ids=["speed", "acceleration"])
+def test_the_attitude_square_waves_shaped_steps_are_quintics(w, a) -> None:
+    amp, period = math.radians(40.0), 6.0
+    ref = rl.AttitudeSquare(amplitude=amp, period=period, axes=("roll", "yaw"),
+                            attitude=(0.0, 0.1, -0.2), t_start=0.5, shaping=_angular(w, a))
+    sc = rl.Scenario(vehicle=rl.load_preset("paper2"), controller=rl.LQRConfig(),
+                     reference=ref)
+    wr, ar = math.radians(w), math.radians(a)
+    t1, t2 = _duration(amp, wr, ar), _duration(2 * amp, wr, ar)
+    t = np.linspace(0.0, 0.5 + 2 * period + 2.0, 200_001)
+    code = rl.REFERENCES.code("attitude_square")
+    r = reference_at(code, np.tile(sc.reference_params, (len(t), 1)), t)
+    ang, rate, acc = _square(t - 0.5, amp, period, (0, 2), t1, t2)
+    np.testing.assert_allclose(r[:, L.R_ATT0:L.R_ATT0 + 3], ang + [0.0, 0.1, -0.2],
+                               rtol=0, atol=1e-13)
+    np.testing.assert_allclose(r[:, L.R_ATT_RATE0:L.R_ATT_RATE0 + 3], rate, rtol=0,
+                               atol=1e-12)
+    np.testing.assert_allclose(r[:, L.R_ATT_ACC0:L.R_ATT_ACC0 + 3], acc, rtol=0,
+                               atol=1e-11)
+    # the binding limit is met by every segment's peak on the grid, the other one kept
+    peak_rate = np.abs(r[:, L.R_ATT_RATE0:L.R_ATT_RATE0 + 3]).max()
+    peak_acc = np.abs(r[:, L.R_ATT_ACC0:L.R_ATT_ACC0 + 3]).max()
+    if w < 100.0:
+        assert abs(peak_rate - wr) <= 1e-6 * wr and peak_acc < ar
+    else:
+        assert abs(peak_acc - ar) <= 1e-6 * ar and peak_rate < wr
+    # the holds between segments are the square wave's levels exactly
+    hold = (t > 0.5 + t2 + 0.01) & (t < 0.5 + period / 2 - 0.01)
+    np.testing.assert_array_equal(r[hold, L.R_ATT0], amp)
+    np.testing.assert_array_equal(r[t > 0.5 + 2 * period + t1, L.R_ATT0:L.R_ATT0 + 3],
+                                  np.tile([0.0, 0.1, -0.2], ((t > 0.5 + 2 * period + t1)
+                                                             .sum(), 1)))
+
+
+def test_a_shaped_attitude_square_wave_is_flown_close_to_its_reference() -> None:
+    # the 60 deg roll step is 60 deg of attitude error at once; its shaped steps are
+    # tracked to a fraction of a degree, with the segments' rates as feed-forward
+    sc = rl.load_scenario("tilt-attitude-60")
+    shaped = scn.scenario_with(sc, {"reference.shaping.angular_speed_max_deg": 60.0,
+                                    "reference.shaping.angular_acceleration_max_deg": 60.0})
+    step, smooth = (rl.simulate(s, duration=3.0) for s in (sc, shaped))
+    assert step.ok and smooth.ok
+
+    def largest_error_deg(res: rl.SimResult) -> float:
+        return float(np.degrees(np.abs(res.euler[:, 0] - res.r[:, L.R_ATT0]).max()))
+    assert largest_error_deg(step) > 59.0 and largest_error_deg(smooth) < 1.0
+    np.testing.assert_array_equal(step.r[:, L.R_ATT_RATE0:], 0.0)
+    rate = np.abs(smooth.r[:, L.R_ATT_RATE0]).max()
+    assert 0.5 < rate <= math.radians(60.0)
+
+
 # ----------------------------------------------------------------------------- input
 
 def _file(tmp_path: Path, shaping: str, extra: str = "") -> str:
@@ -185,6 +290,12 @@ def test_a_file_with_shaping_loads_and_its_scenario_toml_flies_it_again(tmp_path
     assert rc == 0 and "`shaping.speed_max`" in out and "`shaping.acceleration_max`" in out
 
 
+def _square_file(tmp_path: Path, shaping: str) -> str:
+    f = tmp_path / "a.toml"
+    f.write_text(f'base = "tilt-attitude-60"\nname = "a"\n[reference.shaping]\n{shaping}\n')
+    return str(f)
+
+
 @pytest.mark.parametrize("shaping, key, problem", [
     ('type = "min_jerk"\nspeed_max = 0.0\nacceleration_max = 1.0', "shaping.speed_max",
      "positive"),
@@ -199,10 +310,21 @@ def test_a_file_with_shaping_loads_and_its_scenario_toml_flies_it_again(tmp_path
      "min_jerk"),
     ('type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = 1.0\njerk_max = 3.0',
      "shaping.jerk_max", "unknown key"),
+    ('type = "min_jerk"', "shaping.speed_max", "missing"),
+    # an attitude square wave's (tilt-attitude-60: 60 deg steps, 8 s period)
+    ('speed_max = 1.0\nacceleration_max = 1.0', "square:shaping.speed_max",
+     "holds its position"),
+    ('angular_speed_max_deg = 10.0\nangular_acceleration_max_deg = 100.0',
+     "square:shaping.angular_speed_max_deg", "too low for the period"),
+    ('angular_speed_max_deg = 10.0', "square:shaping.angular_acceleration_max_deg",
+     "missing"),
+    ('angular_speed_max_deg = 90.0\nangular_acceleration_max_deg = 0.0',
+     "square:shaping.angular_acceleration_max_deg", "positive"),
 ])
 def test_bad_shaping_is_one_line_from_a_file_and_from_the_command(tmp_path, capsys, shaping,
                                                                   key, problem) -> None:
-    f = _file(tmp_path, shaping)
+    square, _, key = key.rpartition(":")
+    f = (_square_file if square else _file)(tmp_path, shaping)
     with pytest.raises(rl.ConfigError) as e:
         rl.load_scenario(f)
     assert f"reference.{key}" in str(e.value) and problem in str(e.value)
@@ -221,6 +343,15 @@ def test_shaping_with_t_start_and_bad_python_values_are_refused(tmp_path, capsys
         rl.MinJerk(speed_max=1.0, acceleration_max=math.inf)
     with pytest.raises(rl.ConfigError, match="Setpoint: shaping: must be a MinJerk"):
         rl.Setpoint(shaping={"speed_max": 1.0})
+    with pytest.raises(rl.ConfigError, match="AttitudeSquare: shaping.speed_max: an "
+                       "attitude square wave holds its position"):
+        rl.AttitudeSquare(amplitude=0.5, period=4.0, axes=("roll",),
+                          shaping=rl.MinJerk(speed_max=1.0, acceleration_max=1.0))
+    with pytest.raises(rl.ConfigError, match="AttitudeSquare: shaping.angular_speed_max: "
+                       "too low for the period"):
+        rl.AttitudeSquare(amplitude=0.5, period=1.0, axes=("roll",),
+                          shaping=rl.MinJerk(angular_speed_max=0.1,
+                                             angular_acceleration_max=1.0))
     rc, out, err = call(capsys, "run", "tilt-stabilize", "--no-plots", "--out",
                         str(tmp_path / "o"), "--set", "reference.shaping.speed_max=0")
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "shaping" in err

@@ -9,7 +9,8 @@ in ``__post_init__``. Its TOML table is derived from its fields:
 * a ``tuple[float, ...]`` field is a list of numbers; a field whose type is another config
   dataclass is a sub-table, and one of type ``C | None`` (default ``None``) an optional
   sub-table;
-* ``metadata={"unit": ..., "doc": ...}`` documents the key.
+* ``metadata={"unit": ..., "doc": ...}`` documents the key (``"deg_unit"``: the unit of a
+  ``deg`` field's key when it is not plain degrees, such as ``deg/s``).
 
 ``from_table`` rejects unknown keys, checks types, and reports any problem, including those
 found by ``__post_init__``, as a ``ConfigError`` naming the file and the dotted key, so the
@@ -131,13 +132,24 @@ def from_table(cls: type, table: Mapping[str, Any], src: str, prefix: str = "",
     try:
         return cls(**kwargs)
     except ConfigError as e:
-        key = e.key
-        for f in dataclasses.fields(cls):
-            if e.key == f.name or e.key.startswith(f.name + "["):
-                key = toml_key(f) + e.key[len(f.name):]
         if e.source == cls.__name__:        # found by cls.__post_init__
-            raise ConfigError(src, prefix + key, e.problem) from None
+            raise ConfigError(src, prefix + file_key(cls, e.key), e.problem) from None
         raise
+
+
+def file_key(cls: type, key: str) -> str:
+    """The TOML spelling of a field path of config dataclass ``cls`` (``"amplitude"``,
+    ``"position[1]"``, ``"shaping.angular_speed_max"``): each field's ``toml_key``, through
+    sub-tables; a part that names no field is kept as it is."""
+    head, dot, rest = key.partition(".")
+    for f in dataclasses.fields(cls):
+        if head == f.name or head.startswith(f.name + "["):
+            out = toml_key(f) + head[len(f.name):]
+            sub = config_type(_hints(cls)[f.name])
+            if dot and sub is not None:
+                return out + "." + file_key(sub, rest)
+            return out + dot + rest
+    return key
 
 
 def degrees_exact(rad: float) -> float:
@@ -192,6 +204,7 @@ def describe(cls: type) -> list[dict[str, Any]]:
         default = (f.default if f.default is not dataclasses.MISSING else None)
         rows.append({"key": toml_key(f), "type": getattr(hints[f.name], "__name__",
                                                           str(hints[f.name])),
-                     "unit": "deg" if f.metadata.get("deg") else f.metadata.get("unit", ""),
+                     "unit": f.metadata.get("deg_unit", "deg") if f.metadata.get("deg")
+                     else f.metadata.get("unit", ""),
                      "default": default, "doc": f.metadata.get("doc", "")})
     return rows

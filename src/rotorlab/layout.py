@@ -217,7 +217,7 @@ NR = REFERENCE.size
 REFERENCE_NAMES: tuple[str, ...] = tuple(REFERENCE.slot_names())
 
 # --- reference parameters Rp (length NRP): a shared base pose, then the kind's own slots --
-NRP = 12
+NRP = 16
 REF_PARAMS = Layout("reference_params", capacity=NRP)
 RP_POS0 = REF_PARAMS.add("position", 3, unit="m", doc="base position, world NED")
 RP_ATT0 = REF_PARAMS.add("attitude", 3, unit="rad", doc="base attitude, Euler ZYX")

@@ -1,6 +1,7 @@
 """Reference shaping: a rate- and acceleration-limited path from where the vehicle starts
-to a setpoint, evaluated as a function of time alone (no state), so that the compiled loop
-computes it from the reference's parameter rows like any other reference.
+to a setpoint, or between a reference's attitude steps, evaluated as a function of time
+alone (no state), so that the compiled loop computes it from the reference's parameter rows
+like any other reference.
 
 ``min_jerk``: the minimum-jerk (quintic) segment ``p(tau) = p1 + (p0 - p1) (1 - s(tau /
 T))`` from the start ``p0`` to the setpoint ``p1`` (world NED, m) for ``0 <= tau <= T``,
@@ -10,6 +11,11 @@ length ``D = |p1 - p0|`` the speed peaks at ``s'(1/2) D / T = 1.875 D / T`` (mid
 and the acceleration at ``s''(1/2 -+ sqrt(3)/6) D / T^2 = (10 / sqrt(3)) D / T^2``; the
 duration ``T = max(1.875 D / speed_max, sqrt((10 / sqrt(3)) D / acceleration_max))`` puts
 the binding one of the two peaks exactly at its limit and the other within its own.
+
+The attitude is shaped alike, along the straight line between two sets of Euler angles
+(ZYX, rad; no wrapping: the path turns the way the two sets' difference points), with
+``angular_speed_max`` (rad/s) and ``angular_acceleration_max`` (rad/s^2) in the same
+formula: ``D`` the length of the difference of the two angle vectors (rad).
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import math
 from dataclasses import dataclass, field
 
 from .._jit import jit_inline
+from ..errors import ConfigError
 from ..validation import choice, real
 
 SHAPING_TYPES = ("min_jerk",)
@@ -28,35 +35,91 @@ PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
 """Largest ``|d^2 s / d sigma^2|`` of the min-jerk profile (at ``sigma = 1/2 -+ sqrt(3)/6``)."""
 
 
+def segment_duration(distance: float, speed_max: float, acceleration_max: float) -> float:
+    """The min-jerk segment's duration ``T`` (s) over ``distance`` (m, or rad) with the peak
+    speed at most ``speed_max`` and the peak acceleration at most ``acceleration_max`` (per
+    s and per s^2 of the distance's unit); 0 for no distance."""
+    if distance <= 0.0:
+        return 0.0
+    return max(PEAK_SPEED * distance / speed_max,
+               math.sqrt(PEAK_ACCELERATION * distance / acceleration_max))
+
+
+_PAIRS = (("speed_max", "acceleration_max"),
+          ("angular_speed_max", "angular_acceleration_max"))
+
+
 @dataclass(frozen=True, kw_only=True)
 class MinJerk:
-    """A minimum-jerk segment from the initial position to the setpoint, as fast as the two
-    limits allow (``[reference.shaping]``; module docstring: the profile and its duration).
+    """Minimum-jerk segments, as fast as the limits allow (``[reference.shaping]``; module
+    docstring: the profile and its duration): the position's with ``speed_max`` and
+    ``acceleration_max``, the attitude's with ``angular_speed_max`` and
+    ``angular_acceleration_max``. Each pair is given whole or not at all, and at least one
+    pair is given; which ones a reference uses is the reference's (a setpoint shapes its
+    position and its attitude from the initial pose, an attitude square wave its steps).
 
     Attributes:
         type: the shaping filter; only ``"min_jerk"``.
-        speed_max: the largest speed of the shaped reference, m/s.
-        acceleration_max: the largest acceleration of the shaped reference, m/s^2.
+        speed_max: the largest speed of the shaped position, m/s (default: the position
+            is not shaped).
+        acceleration_max: the largest acceleration of the shaped position, m/s^2.
+        angular_speed_max: the largest rate of the shaped Euler angles, rad/s
+            (``angular_speed_max_deg`` in files; default: the attitude is not shaped).
+        angular_acceleration_max: the largest angular acceleration of the shaped Euler
+            angles, rad/s^2 (``angular_acceleration_max_deg`` in files, deg/s^2).
     """
 
     type: str = field(default="min_jerk", metadata={"doc": "min_jerk"})
-    speed_max: float = field(metadata={"unit": "m/s"})
-    acceleration_max: float = field(metadata={"unit": "m/s^2"})
+    speed_max: float | None = field(default=None, metadata={
+        "unit": "m/s", "doc": "with acceleration_max: shape the position"})
+    acceleration_max: float | None = field(default=None, metadata={"unit": "m/s^2"})
+    angular_speed_max: float | None = field(default=None, metadata={
+        "deg": True, "deg_unit": "deg/s",
+        "doc": "with angular_acceleration_max_deg: shape the attitude"})
+    angular_acceleration_max: float | None = field(default=None, metadata={
+        "deg": True, "deg_unit": "deg/s^2"})
 
     def __post_init__(self) -> None:
         n = "MinJerk"
         choice(n, "type", self.type, SHAPING_TYPES)
-        object.__setattr__(self, "speed_max", real(n, "speed_max", self.speed_max,
-                                                   positive=True))
-        object.__setattr__(self, "acceleration_max", real(
-            n, "acceleration_max", self.acceleration_max, positive=True))
+        for pair in _PAIRS:
+            given = [getattr(self, k) is not None for k in pair]
+            for k, other in (pair, pair[::-1]):
+                if getattr(self, other) is not None and getattr(self, k) is None:
+                    raise ConfigError(n, k, f"missing (given with {other}: the two limits "
+                                      "of one segment go together)")
+            if all(given):
+                for k in pair:
+                    object.__setattr__(self, k, real(n, k, getattr(self, k),
+                                                     positive=True))
+        if self.speed_max is None and self.angular_speed_max is None:
+            raise ConfigError(n, "speed_max", "missing: give speed_max and acceleration_max "
+                              "(the position), or angular_speed_max and "
+                              "angular_acceleration_max (the attitude), or both")
+
+    @property
+    def shapes_position(self) -> bool:
+        """Whether the position limits are given."""
+        return self.speed_max is not None
+
+    @property
+    def shapes_attitude(self) -> bool:
+        """Whether the attitude limits are given."""
+        return self.angular_speed_max is not None
 
     def duration(self, distance: float) -> float:
-        """The segment's duration ``T`` (s) over ``distance`` m (0 for no distance)."""
-        if distance <= 0.0:
+        """The position segment's duration ``T`` (s) over ``distance`` m (0 for no
+        distance, or without the position's limits)."""
+        if self.speed_max is None or self.acceleration_max is None:
             return 0.0
-        return max(PEAK_SPEED * distance / self.speed_max,
-                   math.sqrt(PEAK_ACCELERATION * distance / self.acceleration_max))
+        return segment_duration(distance, self.speed_max, self.acceleration_max)
+
+    def attitude_duration(self, angle: float) -> float:
+        """The attitude segment's duration ``T`` (s) over ``angle`` rad (the length of the
+        Euler angles' difference; 0 for none, or without the attitude's limits)."""
+        if self.angular_speed_max is None or self.angular_acceleration_max is None:
+            return 0.0
+        return segment_duration(angle, self.angular_speed_max, self.angular_acceleration_max)
 
 
 @jit_inline
@@ -67,3 +130,15 @@ def min_jerk_profile(sigma: float) -> tuple[float, float, float]:
     u = 1.0 - sigma
     return (s2 * sigma * (10.0 + sigma * (-15.0 + 6.0 * sigma)), 30.0 * s2 * u * u,
             60.0 * sigma * u * (1.0 - 2.0 * sigma))
+
+
+@jit_inline
+def min_jerk_step(u: float, T: float, d: float) -> tuple[float, float, float]:
+    """A step of ``d`` at ``u = 0`` shaped over ``T`` s: its value, rate and acceleration at
+    ``u`` (s from the step; ``d`` and 0, 0 past ``T``, 0, 0, 0 before the step)."""
+    if u < 0.0:
+        return 0.0, 0.0, 0.0
+    if not u < T:
+        return d, 0.0, 0.0
+    s, ds, dds = min_jerk_profile(u / T)
+    return d * s, d * ds / T, d * dds / (T * T)

@@ -200,7 +200,7 @@ def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
     if example is None:
         try:
             example = cls()
-        except TypeError:
+        except (TypeError, ConfigError):    # a required field, or no valid default set
             pass
     for f, row in zip([f for f in dataclasses.fields(cls) if f.init], cfg.describe(cls)):
         if f.name in skip:

@@ -70,13 +70,28 @@ ALLOCATION_CASES = ("tilt-step-20m", "tilt-attitude-60", "lqr-waypoint-20m")
 """The scenarios of the README's allocation table: steps past what the rotors give at once."""
 SHAPING = {"reference.shaping.type": "min_jerk", "reference.shaping.speed_max": 5.0,
            "reference.shaping.acceleration_max": 2.0}
-"""The table's reference shaping: a min-jerk path at 5 m/s and 2 m/s^2 at most."""
-ALLOCATION_VARIANTS = {"pinv_clip": {},
-                       "pinv_clip, shaped": SHAPING,
-                       "constrained": {"allocation.method": "constrained"},
-                       "constrained, shaped": {"allocation.method": "constrained", **SHAPING}}
-"""Each case's runs, as ``--set`` overrides of its scenario file (the shaped ones only where
-the reference is a setpoint: shaping shapes a setpoint's position)."""
+"""The table's shaping of a setpoint: a min-jerk path at 5 m/s and 2 m/s^2 at most."""
+SHAPING_ATTITUDE = {"reference.shaping.type": "min_jerk",
+                    "reference.shaping.angular_speed_max_deg": 60.0,
+                    "reference.shaping.angular_acceleration_max_deg": 60.0}
+"""The table's shaping of attitude steps: min-jerk steps at 60 deg/s and 60 deg/s^2 at
+most."""
+ALLOCATION_VARIANTS = {"pinv_clip": ("pinv_clip", False),
+                       "pinv_clip, shaped": ("pinv_clip", True),
+                       "constrained": ("constrained", False),
+                       "constrained, shaped": ("constrained", True)}
+"""Each row's allocation method and whether its reference is shaped."""
+
+
+def allocation_sets(variant: str, reference_kind: str) -> dict[str, object]:
+    """The ``--set`` overrides of the scenario file for an allocation-table row: the method
+    when it is not the paper's, and :data:`SHAPING` on a setpoint or
+    :data:`SHAPING_ATTITUDE` on an attitude square wave when the row is shaped."""
+    method, shaped = ALLOCATION_VARIANTS[variant]
+    sets: dict[str, object] = {} if method == "pinv_clip" else {"allocation.method": method}
+    if shaped:
+        sets.update(SHAPING_ATTITUDE if reference_kind == "attitude_square" else SHAPING)
+    return sets
 
 
 def allocation_markdown() -> str:
@@ -92,10 +107,8 @@ def allocation_markdown() -> str:
            "| largest attitude error (deg) |", "| --- | --- | --- | --- | --- | --- |"]
     for case in ALLOCATION_CASES:
         base = load_scenario(case)
-        for variant, sets in ALLOCATION_VARIANTS.items():
-            if any(k.startswith("reference.shaping") for k in sets) and (
-                    base.reference_kind != "setpoint"):
-                continue
+        for variant in ALLOCATION_VARIANTS:
+            sets = allocation_sets(variant, base.reference_kind)
             res = simulate(scenario_with(base, sets) if sets else base)
             m = compute_metrics(res)
             status = m["status"] if res.status.label == "ok" else (

@@ -326,7 +326,8 @@ import twoclosures as m
 for i in range(int(sys.argv[1])):    # compile this many functions first
     exec(f"@numba.njit\\ndef d{i}(x): return x\\nd{i}(1.0)")
 m.h2(10.0)                          # compiled here: one of the two closures
-print(repr(m.f(10.0)))              # loaded from the first process's cache
+v = m.f(10.0)                       # loaded from the first process's cache
+print(sum(m.f.stats.cache_hits.values()), repr(v))
 '''
 
 
@@ -340,18 +341,29 @@ def test_a_cached_kernel_calls_its_own_callees_beside_a_fresh_twin(tmp_path: Pat
     import sys
 
     body = "\n".join(f"            s = s * 1.0000001 + ((i * {k}) % 13) * c - s * 1e-12"
-                     for k in range(1, 120))       # too large for LLVM to inline
+                     for k in range(1, 30))        # too large for LLVM to inline
     (tmp_path / "twoclosures.py").write_text(_TWO_CLOSURES.format(body=body))
     (tmp_path / "later.py").write_text(_LATER_PROCESS)
-    env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": str(tmp_path / "c")}
+    path = os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")]))
+    env = {**os.environ, "PYTHONPATH": path, "NUMBA_CACHE_DIR": str(tmp_path / "c")}
 
-    def run(*args: str) -> float:
+    def run(*args: str) -> tuple[int, float]:
         out = subprocess.run([sys.executable, *args], cwd=tmp_path, env=env, text=True,
                              capture_output=True, check=True).stdout
-        return float(out.strip().splitlines()[-1])
+        hits, value = out.strip().splitlines()[-1].split()
+        return int(hits), float(value)
 
     # the first process: plain numba, h1 and f compiled, f cached
-    want = run("-c", "import twoclosures as m; print(repr(m.f(10.0)))")
-    plain = [run("later.py", str(n), "numba") for n in range(3)]
-    assert any(v != want for v in plain)         # the collision, with numba's own numbers
-    assert [run("later.py", str(n), "rotorlab") for n in range(3)] == [want] * 3
+    _, want = run("-c", "import twoclosures as m; print(0, repr(m.f(10.0)))")
+    # with numba's own numbering, compiling n functions first puts h2 on h1's number for
+    # some small n (1 with numba 0.68); if numba ever numbers functions apart by itself,
+    # this fails and _install_process_uids may go
+    for n in range(3):
+        hits, plain = run("later.py", str(n), "numba")
+        assert hits >= 1                                 # f came from the cache
+        if plain != want:
+            break
+    assert plain != want, "numba's numbering no longer collides"
+    # the same process with rotorlab imported runs f's own callee
+    hits, fixed = run("later.py", str(n), "rotorlab")
+    assert hits >= 1 and fixed == want

@@ -26,6 +26,7 @@ import pytest
 
 import rotorlab as rl
 from rotorlab import layout as L
+from rotorlab.analysis.metrics import compute_metrics
 from rotorlab.scenarios import scenario as scn
 from rotorlab.sim.results import reference_at
 
@@ -243,9 +244,13 @@ def test_the_attitude_square_waves_shaped_steps_are_quintics(w, a) -> None:
         assert abs(peak_rate - wr) <= 1e-6 * wr and peak_acc < ar
     else:
         assert abs(peak_acc - ar) <= 1e-6 * ar and peak_rate < wr
-    # the holds between segments are the square wave's levels exactly
-    hold = (t > 0.5 + t2 + 0.01) & (t < 0.5 + period / 2 - 0.01)
-    np.testing.assert_array_equal(r[hold, L.R_ATT0], amp)
+    # the holds between segments are the square wave's levels exactly, on each axis
+    for j, k in enumerate((0, 2)):
+        base, t0 = (0.0, 0.1, -0.2)[k], 0.5 + j * period
+        up = (t > t0 + t1 + 0.01) & (t < t0 + period / 2 - 0.01)
+        down = (t > t0 + period / 2 + t2 + 0.01) & (t < t0 + period - 0.01)
+        np.testing.assert_array_equal(r[up, L.R_ATT0 + k], base + amp)
+        np.testing.assert_array_equal(r[down, L.R_ATT0 + k], base - amp)
     np.testing.assert_array_equal(r[t > 0.5 + 2 * period + t1, L.R_ATT0:L.R_ATT0 + 3],
                                   np.tile([0.0, 0.1, -0.2], ((t > 0.5 + 2 * period + t1)
                                                              .sum(), 1)))
@@ -266,6 +271,36 @@ def test_a_shaped_attitude_square_wave_is_flown_close_to_its_reference() -> None
     np.testing.assert_array_equal(step.r[:, L.R_ATT_RATE0:], 0.0)
     rate = np.abs(smooth.r[:, L.R_ATT_RATE0]).max()
     assert 0.5 < rate <= math.radians(60.0)
+
+
+def test_a_shaped_step_is_one_step_in_the_metrics_from_the_start_of_its_motion() -> None:
+    # each shaped step of the square wave is one step of metrics.json, of the unshaped
+    # step's size and target, whose settling time counts from the start of its motion
+    sc = rl.load_scenario("tilt-attitude-square")
+    shaped = scn.scenario_with(sc, {"reference.shaping.angular_speed_max_deg": 30.0,
+                                    "reference.shaping.angular_acceleration_max_deg": 60.0})
+    steps = [compute_metrics(rl.simulate(s))["attitude_steps"] for s in (sc, shaped)]
+    assert len(steps[1]) == len(steps[0]) == 3 * len(sc.reference.axes)
+    T1 = _duration(sc.reference.amplitude, math.radians(30.0), math.radians(60.0))
+    for a, b in zip(*steps):
+        assert (a["axis"], a["t_start_s"], a["target"]) == (b["axis"], b["t_start_s"],
+                                                             b["target"])
+        assert b["step"] == pytest.approx(a["step"], abs=2e-3)
+        assert b["settled"] and b["settling_time_s"] > 0.8 * T1
+
+
+def test_a_setpoints_attitude_segment_turns_the_shorter_way() -> None:
+    sh = _angular(90.0, 180.0)
+    ref = rl.Setpoint(attitude=(0.0, 0.0, 3.0), shaping=sh)
+    sc = rl.Scenario(vehicle=rl.load_preset("paper2"), controller=rl.LQRConfig(),
+                     reference=ref, initial=rl.Initial(attitude=(0.0, 0.0, -3.0)))
+    Rp = sc.reference_params
+    from rotorlab.references.setpoint import RP_ATT_FROM0
+    # from -3 to 3 rad of yaw: 2 pi - 6 = 0.28 rad through +-pi, not 6 rad back
+    np.testing.assert_allclose(Rp[RP_ATT_FROM0:RP_ATT_FROM0 + 3],
+                               [0.0, 0.0, 2 * math.pi - 6.0], atol=1e-15)
+    same = sc.reference_spec.pack(ref, start=(np.zeros(3), np.array([0, 0, 3.0 + 1e-15])))
+    assert same[RP_ATT_FROM0 + 3] == 0.0          # within rounding: no segment
 
 
 # ----------------------------------------------------------------------------- input
@@ -316,6 +351,8 @@ def _square_file(tmp_path: Path, shaping: str) -> str:
      "holds its position"),
     ('angular_speed_max_deg = 10.0\nangular_acceleration_max_deg = 100.0',
      "square:shaping.angular_speed_max_deg", "too low for the period"),
+    ('angular_speed_max_deg = 1000.0\nangular_acceleration_max_deg = 1.0',
+     "square:shaping.angular_acceleration_max_deg", "too low for the period"),
     ('angular_speed_max_deg = 10.0', "square:shaping.angular_acceleration_max_deg",
      "missing"),
     ('angular_speed_max_deg = 90.0\nangular_acceleration_max_deg = 0.0',

@@ -88,6 +88,7 @@ import sys
 import tempfile
 import time
 import types as pytypes
+import warnings
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -462,11 +463,22 @@ def _install_process_uids() -> None:
     it: 15 batch-against-single tests failed in one worker, each batch vehicle flown by
     another controller's law. Counting from a random 64-bit start per process makes the
     names of two processes differ (numba issue 10486); within one process they stay
-    distinct as before. Only the names change: the cache's index keys do not contain them."""
+    distinct as before, and a process forked from one draws a start of its own. Only the
+    names change: the cache's index keys do not contain them."""
     ident = getattr(numba.core.bytecode, "FunctionIdentity", None)
     if ident is None or getattr(ident, "_rotorlab_uids", False):
         return
-    ident._unique_ids = itertools.count(secrets.randbits(64) << 20)
+    if not isinstance(getattr(ident, "_unique_ids", None), itertools.count):
+        warnings.warn("rotorlab: numba no longer numbers its functions as this version "
+                      "expects (FunctionIdentity._unique_ids); two processes sharing the "
+                      "compile cache may then run each other's code", RuntimeWarning,
+                      stacklevel=2)
+        return
+
+    def fresh() -> None:
+        ident._unique_ids = itertools.count(secrets.randbits(64) << 20)
+    fresh()
+    os.register_at_fork(after_in_child=fresh)   # a forked child draws its own start
     ident._rotorlab_uids = True
 
 

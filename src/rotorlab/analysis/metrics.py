@@ -2,8 +2,10 @@
 tracking RMSE, actuator peaks. Positions in m, angles in rad (SI) unless a key says ``_deg``.
 
 Step segments: the run is cut wherever the reference of an axis jumps (a setpoint at t = 0,
-each edge of a square wave). In a segment whose reference is constant, the step is
-``target - value at the segment start``; the settling time is measured from the segment
+each edge of a square wave) and where it starts to move after a hold (a shaped step:
+``[reference.shaping]``). In a segment whose reference is constant, or moves and then holds
+to the segment's end, the step is ``target - value at the segment start`` (the target: the
+reference at the segment's end); the settling time is measured from the segment
 start to the last time the axis is outside ``band * |step|`` of the target (null when the
 step is below 1e-9 or the axis never settles), the overshoot is the largest excursion past
 the target in the step's direction, in % of the step. An axis's figures are the worst of
@@ -25,24 +27,38 @@ from ..layout import S_FLAGS
 AXES = ("x", "y", "z", "phi", "theta", "psi")
 
 
-def _segments(ref: np.ndarray, t: np.ndarray) -> list[tuple[int, int]]:
-    """Index ranges ``[a, b)`` between reference jumps (a jump: a change larger than what the
-    smooth motion of the reference could make in one sample)."""
-    d = np.abs(np.diff(ref))
-    jumps = np.nonzero(d > 1e-6)[0] + 1
-    cuts = [0] + [int(j) for j in jumps] + [len(ref)]
+def _segments(ref: np.ndarray, t: np.ndarray,
+              rate: np.ndarray | None = None) -> list[tuple[int, int]]:
+    """Index ranges ``[a, b)`` of one axis's steps: cut after each jump of the reference (a
+    change larger by 1e-6 than its own rate ``rate``, per s, explains over the sample; none
+    given: no rate) and where it starts to move after a hold (a shaped step starts there)."""
+    d = np.diff(ref)
+    smooth = 0.0 if rate is None else 0.5 * (rate[1:] + rate[:-1]) * np.diff(t)
+    jump = np.abs(d - smooth) > 1e-6
+    held = np.concatenate([[True], d[:-1] == 0.0])[:len(d)]
+    starts = (d != 0.0) & ~jump & held
+    cuts = sorted({0, len(ref)} | {int(j) + 1 for j in np.nonzero(jump)[0]}
+                  | {int(j) for j in np.nonzero(starts)[0]})
     return [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, ref: np.ndarray, band: float,
-                 wrap: bool = False) -> list[dict[str, Any]]:
-    """Step-response figures of every constant-reference segment of one axis."""
+                 wrap: bool = False, rate: np.ndarray | None = None) -> list[dict[str, Any]]:
+    """Step-response figures of every step of one axis: a segment whose reference is
+    constant, or moves and then holds (a shaped step: its target is the hold, and the step
+    and the settling time count from the start of the motion). ``rate``: the reference's
+    own rate (per s), which tells a shaped step's motion from jumps."""
     out = []
-    for a, b in _segments(ref, t):
+    for a, b in _segments(ref, t, rate):
         seg_ref = ref[a:b]
-        if np.ptp(seg_ref) > 1e-12:
-            continue
         target = seg_ref[0]
+        if np.ptp(seg_ref) > 1e-12:
+            h = b - 1           # the hold at the end of the segment, if any
+            while h > a and ref[h - 1] == ref[b - 1]:
+                h -= 1
+            if b - h < 2:
+                continue        # a reference that moves to the end: no step
+            target = seg_ref[-1]
         e = y[a:b] - target
         if wrap:
             e = (e + math.pi) % (2 * math.pi) - math.pi
@@ -97,6 +113,8 @@ def compute_metrics(result: Any) -> dict[str, Any]:
     values = np.column_stack([result.position, eul]) if len(t) else np.zeros((0, 6))
     refs = result.r[:, [L.R_POS0, L.R_POS0 + 1, L.R_POS0 + 2, L.R_ATT0, L.R_ATT0 + 1,
                         L.R_ATT0 + 2]]
+    rates = result.r[:, [L.R_VEL0, L.R_VEL0 + 1, L.R_VEL0 + 2, L.R_ATT_RATE0,
+                         L.R_ATT_RATE0 + 1, L.R_ATT_RATE0 + 2]]
     moving = sc.tracking_start is not None
     m: dict[str, Any] = {"status": result.status.label, "message": failure_message(result),
                          "scenario": sc.name, "duration_s": sc.duration,
@@ -112,7 +130,8 @@ def compute_metrics(result: Any) -> dict[str, Any]:
         err = values[:, j] - refs[:, j]
         if wrap:
             err = (err + math.pi) % (2 * math.pi) - math.pi
-        steps = step_metrics(t, values[:, j], refs[:, j], sc.settle_band, wrap)
+        steps = step_metrics(t, values[:, j], refs[:, j], sc.settle_band, wrap,
+                             rates[:, j])
         for s in steps:
             s["axis"] = name
         all_steps += steps

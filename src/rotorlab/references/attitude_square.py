@@ -7,8 +7,9 @@ With ``shaping`` (``[reference.shaping]``, a :class:`~rotorlab.references.shapin
 with the attitude's limits) each step is a minimum-jerk segment instead, starting where the
 step is: ``0 -> +A`` and ``-A -> 0`` over ``T1 = T(A)``, ``+A -> -A`` over ``T2 = T(2 A)``,
 with the Euler rates and accelerations of the segments as the reference's feed-forward.
-``T2`` must fit in half a period, so that one axis's segments do not overlap. Without
-shaping the reference is the step, bit for bit."""
+``T2`` must fit in half a period, so that one axis's segments do not overlap. The limits
+hold per axis: where one axis returns while the next rises, the Euler rates' norm reaches
+up to sqrt(2) times the limit. Without shaping the reference is the step, bit for bit."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from ..errors import ConfigError
 from ..group import at
 from ..validation import real
 from .base import ReferenceBase, ReferenceSpec, register_reference
-from .shaping import MinJerk, min_jerk_step
+from .shaping import PEAK_ACCELERATION, PEAK_SPEED, MinJerk, min_jerk_step
 
 AXES = ("roll", "pitch", "yaw")
 SLOTS = L.Layout("attitude_square", start=L.RP_OWN0, capacity=L.NRP)
@@ -75,17 +76,17 @@ class AttitudeSquare(ReferenceBase):
                               f"{type(sh).__name__}")
         if sh.shapes_position:
             raise ConfigError(n, "shaping.speed_max", "an attitude square wave holds its "
-                              "position: only angular_speed_max and angular_acceleration_max "
+                              "position: only the attitude's speed and acceleration limits "
                               "shape it")
-        if not sh.shapes_attitude:
-            raise ConfigError(n, "shaping.angular_speed_max", "missing: an attitude square "
-                              "wave shapes its steps with angular_speed_max and "
-                              "angular_acceleration_max")
         swing = sh.attitude_duration(2.0 * self.amplitude)
         if swing > 0.5 * self.period:
-            raise ConfigError(n, "shaping.angular_speed_max", f"too low for the period: the "
-                              f"swing by twice the amplitude takes {swing:.4g} s, more than "
-                              f"half the period ({0.5 * self.period:.4g} s)")
+            # the limit that sets the duration (segment_duration's larger term)
+            by_speed = (PEAK_SPEED * 2.0 * self.amplitude / sh.angular_speed_max) ** 2 >= (
+                PEAK_ACCELERATION * 2.0 * self.amplitude / sh.angular_acceleration_max)
+            key = "angular_speed_max" if by_speed else "angular_acceleration_max"
+            raise ConfigError(n, "shaping." + key, f"too low for the period: the swing by "
+                              f"twice the amplitude takes {swing:.4g} s at this limit, more "
+                              f"than half the period ({0.5 * self.period:.4g} s)")
 
 
 def _pack(config: AttitudeSquare, Rp: np.ndarray) -> None:

@@ -73,7 +73,11 @@ def _pack_start(config: Setpoint, Rp: np.ndarray, start: Any) -> None:
     T = config.shaping.duration(math.sqrt(float(d @ d)))
     Rp[RP_FROM0:RP_FROM0 + 3] = d if T > 0.0 else 0.0
     Rp[RP_DURATION] = T
+    # the shorter way round, and no segment for a start within rounding of the setpoint
+    # (a batch's start comes back from its quaternion a few ulps off)
     e = np.asarray(start[1], dtype=np.float64) - Rp[L.RP_ATT0:L.RP_ATT0 + 3]
+    e = (e + math.pi) % (2.0 * math.pi) - math.pi
+    e[np.abs(e) < 1e-12] = 0.0
     T = config.shaping.attitude_duration(math.sqrt(float(e @ e)))
     Rp[RP_ATT_FROM0:RP_ATT_FROM0 + 3] = e if T > 0.0 else 0.0
     Rp[RP_ATT_DURATION] = T

@@ -13,7 +13,7 @@ duration ``T = max(1.875 D / speed_max, sqrt((10 / sqrt(3)) D / acceleration_max
 the binding one of the two peaks exactly at its limit and the other within its own.
 
 The attitude is shaped alike, along the straight line between two sets of Euler angles
-(ZYX, rad; no wrapping: the path turns the way the two sets' difference points), with
+(ZYX, rad; each angle's difference taken the shorter way round), with
 ``angular_speed_max`` (rad/s) and ``angular_acceleration_max`` (rad/s^2) in the same
 formula: ``D`` the length of the difference of the two angle vectors (rad).
 """
@@ -72,12 +72,14 @@ class MinJerk:
     type: str = field(default="min_jerk", metadata={"doc": "min_jerk"})
     speed_max: float | None = field(default=None, metadata={
         "unit": "m/s", "doc": "with acceleration_max: shape the position"})
-    acceleration_max: float | None = field(default=None, metadata={"unit": "m/s^2"})
+    acceleration_max: float | None = field(default=None, metadata={
+        "unit": "m/s^2", "doc": "with speed_max: the position's largest acceleration"})
     angular_speed_max: float | None = field(default=None, metadata={
         "deg": True, "deg_unit": "deg/s",
         "doc": "with angular_acceleration_max_deg: shape the attitude"})
     angular_acceleration_max: float | None = field(default=None, metadata={
-        "deg": True, "deg_unit": "deg/s^2"})
+        "deg": True, "deg_unit": "deg/s^2",
+        "doc": "with angular_speed_max_deg: the Euler angles' largest acceleration"})
 
     def __post_init__(self) -> None:
         n = "MinJerk"
@@ -86,8 +88,8 @@ class MinJerk:
             given = [getattr(self, k) is not None for k in pair]
             for k, other in (pair, pair[::-1]):
                 if getattr(self, other) is not None and getattr(self, k) is None:
-                    raise ConfigError(n, k, f"missing (given with {other}: the two limits "
-                                      "of one segment go together)")
+                    raise ConfigError(n, k, "missing (a segment's speed and acceleration "
+                                      "limits go together)")
             if all(given):
                 for k in pair:
                     object.__setattr__(self, k, real(n, k, getattr(self, k),

@@ -228,14 +228,21 @@ def config_keys(cls: type, prefix: str = "", skip: tuple[str, ...] = (),
 
 
 def _example_of(cls: type) -> Any:
-    """A valid instance of config dataclass ``cls`` with every required number 1 (an
-    optional sub-table that no built-in scenario has), or ``None``."""
+    """A valid instance of config dataclass ``cls`` with every required number 1, else with
+    every optional number 1 too (an optional sub-table that no built-in scenario has), or
+    ``None``."""
     hints = typing.get_type_hints(cls)
-    try:
-        return cls(**{f.name: 1.0 for f in dataclasses.fields(cls) if f.init
-                      and f.default is dataclasses.MISSING and hints[f.name] is float})
-    except (TypeError, ConfigError):
-        return None
+    fields = [f for f in dataclasses.fields(cls) if f.init]
+    required = {f.name: 1.0 for f in fields
+                if f.default is dataclasses.MISSING and hints[f.name] is float}
+    # then with every optional number given too (a table that needs some of them)
+    optional = {f.name: 1.0 for f in fields if hints[f.name] == float | None}
+    for kwargs in (required, {**required, **optional}):
+        try:
+            return cls(**kwargs)
+        except (TypeError, ConfigError):
+            pass
+    return None
 
 
 def _examples() -> dict[type, Any]:

@@ -521,6 +521,8 @@ class BatchResult(Recordings):
                 self.t, (B, len(self.t)))
             values = np.concatenate([self.position, self.euler], axis=-1)
             refs = np.concatenate([self.position_ref, self.euler_ref], axis=-1)
+            rates = self.r[..., [L.R_VEL0, L.R_VEL0 + 1, L.R_VEL0 + 2, L.R_ATT_RATE0,
+                                 L.R_ATT_RATE0 + 1, L.R_ATT_RATE0 + 2]]
             for b in range(B):
                 k = int(self.n_recorded[b])
                 # up to the first non-finite sample (the state a divergence ends on)
@@ -532,7 +534,8 @@ class BatchResult(Recordings):
                     continue
                 for j, ax in enumerate(AXES):
                     steps = step_metrics(times[b, :k], values[b, :k, j], refs[b, :k, j],
-                                         settle_band, wrap=ax == "psi")
+                                         settle_band, wrap=ax == "psi",
+                                         rate=rates[b, :k, j])
                     if not steps:
                         continue
                     if all(s["settled"] for s in steps):

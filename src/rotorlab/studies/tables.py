@@ -76,6 +76,8 @@ SHAPING_ATTITUDE = {"reference.shaping.type": "min_jerk",
                     "reference.shaping.angular_acceleration_max_deg": 60.0}
 """The table's shaping of attitude steps: min-jerk steps at 60 deg/s and 60 deg/s^2 at
 most."""
+SHAPINGS = {"setpoint": SHAPING, "attitude_square": SHAPING_ATTITUDE}
+"""The table's shaping of each reference kind that can be shaped."""
 ALLOCATION_VARIANTS = {"pinv_clip": ("pinv_clip", False),
                        "pinv_clip, shaped": ("pinv_clip", True),
                        "constrained": ("constrained", False),
@@ -85,12 +87,12 @@ ALLOCATION_VARIANTS = {"pinv_clip": ("pinv_clip", False),
 
 def allocation_sets(variant: str, reference_kind: str) -> dict[str, object]:
     """The ``--set`` overrides of the scenario file for an allocation-table row: the method
-    when it is not the paper's, and :data:`SHAPING` on a setpoint or
-    :data:`SHAPING_ATTITUDE` on an attitude square wave when the row is shaped."""
+    when it is not the paper's, and the kind's :data:`SHAPINGS` when the row is shaped
+    (``KeyError`` for a kind that has none)."""
     method, shaped = ALLOCATION_VARIANTS[variant]
     sets: dict[str, object] = {} if method == "pinv_clip" else {"allocation.method": method}
     if shaped:
-        sets.update(SHAPING_ATTITUDE if reference_kind == "attitude_square" else SHAPING)
+        sets.update(SHAPINGS[reference_kind])
     return sets
 
 
@@ -107,7 +109,9 @@ def allocation_markdown() -> str:
            "| largest attitude error (deg) |", "| --- | --- | --- | --- | --- | --- |"]
     for case in ALLOCATION_CASES:
         base = load_scenario(case)
-        for variant in ALLOCATION_VARIANTS:
+        for variant, (_, shaped) in ALLOCATION_VARIANTS.items():
+            if shaped and base.reference_kind not in SHAPINGS:
+                continue                # no shaping for this kind of reference
             sets = allocation_sets(variant, base.reference_kind)
             res = simulate(scenario_with(base, sets) if sets else base)
             m = compute_metrics(res)

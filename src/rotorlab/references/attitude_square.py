@@ -24,7 +24,7 @@ from ..errors import ConfigError
 from ..group import at
 from ..validation import real
 from .base import ReferenceBase, ReferenceSpec, register_reference
-from .shaping import PEAK_ACCELERATION, PEAK_SPEED, MinJerk, min_jerk_step
+from .shaping import MinJerk, min_jerk_step, speed_binds
 
 AXES = ("roll", "pitch", "yaw")
 SLOTS = L.Layout("attitude_square", start=L.RP_OWN0, capacity=L.NRP)
@@ -80,10 +80,9 @@ class AttitudeSquare(ReferenceBase):
                               "shape it")
         swing = sh.attitude_duration(2.0 * self.amplitude)
         if swing > 0.5 * self.period:
-            # the limit that sets the duration (segment_duration's larger term)
-            by_speed = (PEAK_SPEED * 2.0 * self.amplitude / sh.angular_speed_max) ** 2 >= (
-                PEAK_ACCELERATION * 2.0 * self.amplitude / sh.angular_acceleration_max)
-            key = "angular_speed_max" if by_speed else "angular_acceleration_max"
+            key = ("angular_speed_max" if speed_binds(
+                2.0 * self.amplitude, sh.angular_speed_max, sh.angular_acceleration_max)
+                else "angular_acceleration_max")
             raise ConfigError(n, "shaping." + key, f"too low for the period: the swing by "
                               f"twice the amplitude takes {swing:.4g} s at this limit, more "
                               f"than half the period ({0.5 * self.period:.4g} s)")

@@ -35,14 +35,26 @@ PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
 """Largest ``|d^2 s / d sigma^2|`` of the min-jerk profile (at ``sigma = 1/2 -+ sqrt(3)/6``)."""
 
 
+def _durations(distance: float, speed_max: float,
+               acceleration_max: float) -> tuple[float, float]:
+    # the durations (s) that put the peak speed, and the peak acceleration, at its limit
+    return (PEAK_SPEED * distance / speed_max,
+            math.sqrt(PEAK_ACCELERATION * distance / acceleration_max))
+
+
 def segment_duration(distance: float, speed_max: float, acceleration_max: float) -> float:
     """The min-jerk segment's duration ``T`` (s) over ``distance`` (m, or rad) with the peak
     speed at most ``speed_max`` and the peak acceleration at most ``acceleration_max`` (per
     s and per s^2 of the distance's unit); 0 for no distance."""
     if distance <= 0.0:
         return 0.0
-    return max(PEAK_SPEED * distance / speed_max,
-               math.sqrt(PEAK_ACCELERATION * distance / acceleration_max))
+    return max(_durations(distance, speed_max, acceleration_max))
+
+
+def speed_binds(distance: float, speed_max: float, acceleration_max: float) -> bool:
+    """Whether ``speed_max`` rather than ``acceleration_max`` sets ``segment_duration``."""
+    by_speed, by_acceleration = _durations(distance, speed_max, acceleration_max)
+    return by_speed >= by_acceleration
 
 
 _PAIRS = (("speed_max", "acceleration_max"),
@@ -103,11 +115,6 @@ class MinJerk:
     def shapes_position(self) -> bool:
         """Whether the position limits are given."""
         return self.speed_max is not None
-
-    @property
-    def shapes_attitude(self) -> bool:
-        """Whether the attitude limits are given."""
-        return self.angular_speed_max is not None
 
     def duration(self, distance: float) -> float:
         """The position segment's duration ``T`` (s) over ``distance`` m (0 for no

@@ -132,7 +132,8 @@ _S_Y = _S_M + 64                 # the columns' coefficients
 _S_LAM = _S_Y + 8                # multipliers, aligned with the working set
 _S_WIN = _S_LAM + 8              # each rotor's tilt window (lo, hi)
 _S_WP = _S_WIN + 8               # the last saturated update's working set
-_S_END = _S_WP + 8
+_S_FIX = _S_WP + 8               # per rotor: 1 where the working set fixes it
+_S_END = _S_FIX + L.NROTORS
 assert _S_END <= GROUP["allocation_scratch"].size * W, "allocation scratch too small"
 
 
@@ -286,20 +287,34 @@ def _dot_a(G: np.ndarray, i: int, v: int) -> float:
 
 @jit_inline
 def _tilt_polygon(G: np.ndarray, n: int, i: int, lo: float, hi: float, R: float,
-                  rmin: float, K: int) -> int:
-    # rotor i's polygon (module docstring) appended from constraint n
+                  rmin: float, K: int) -> tuple[int, float, float, float]:
+    """Rotor ``i``'s polygon (module docstring) appended from constraint ``n``, for its
+    tilt window ``lo .. hi`` (rad), ``R``, ``rmin`` the limits of ``n^2`` (rad^2/s^2) and
+    ``K`` chords. Returns the next constraint's number, ``sin`` and ``cos`` of the
+    window's middle and ``cos`` of half a chord's angle. The directions ``lo + k d / 2``
+    (``d`` a chord's angle: the chords' middles at odd ``k``, the window's middle at
+    ``K``, its upper edge at ``2 K``) come from ``lo``'s by turning it through ``d / 2``
+    ``k`` times: two sine-cosine pairs per rotor instead of ``K + 3``. The turns' rounding
+    (some ``K`` units of the last place) moves a limit by about ``1e-15 n_max^2``."""
     v0, v1 = 2 * i, 2 * i + 1
-    n = _con(G, n, v0, v1, math.cos(lo), -math.sin(lo), 0.0, _EDGE)
-    n = _con(G, n, v0, v1, -math.cos(hi), math.sin(hi), 0.0, _EDGE)
-    d = (hi - lo) / K
-    rc = R * math.cos(0.5 * d)
-    for j in range(K):
-        ph = lo + (j + 0.5) * d
-        n = _con(G, n, v0, v1, -math.sin(ph), -math.cos(ph), -rc, _CHORD)
+    sl, cl = math.sin(lo), math.cos(lo)
+    d2 = 0.5 * (hi - lo) / K
+    sh, ch = math.sin(d2), math.cos(d2)
+    rc = R * ch
+    n = _con(G, n, v0, v1, cl, -sl, 0.0, _EDGE)
+    n = _con(G, n, v0, v1, 0.0, 0.0, 0.0, _EDGE)       # the upper edge, below
+    sp, cp, st, ct = sl, cl, sl, cl
+    for k in range(1, 2 * K + 1):
+        sp, cp = sp * ch + cp * sh, cp * ch - sp * sh
+        if k % 2 == 1:
+            n = _con(G, n, v0, v1, -sp, -cp, -rc, _CHORD)
+        if k == K:
+            st, ct = sp, cp
+    j = _S_CON + 6 * (n - K - 1)                         # the upper edge's row
+    G[_sc(j + 2)], G[_sc(j + 3)] = -cp, sp
     if rmin > 0.0:
-        tc = 0.5 * (lo + hi)
-        n = _con(G, n, v0, v1, math.sin(tc), math.cos(tc), rmin, _INNER)
-    return n
+        n = _con(G, n, v0, v1, st, ct, rmin, _INNER)
+    return n, st, ct, ch
 
 
 @jit_inline
@@ -423,6 +438,7 @@ def _equality_step(G: np.ndarray, l: int, hv: int, nv: int, m: int) -> bool:
         v0 = 2 * i if tilt else i
         v1 = v0 + 1 if tilt else v0
         q1, q2 = _block(G, m, v0)
+        G[_sc(_S_FIX + i)] = 1.0 if (q2 >= 0 if tilt else q1 >= 0) else 0.0
         if q1 < 0:
             G[_sc(_S_ZF + v0)] = 0.0
             ncol = _column(G, ncol, v0, v0, 1.0, 0.0)
@@ -532,14 +548,22 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
     tol_p = 1e-11 * scale
     tol_lam = 1e-11 * gscale
     it = 0
+    # after a full step the iterate is the working set's minimiser _S_ZN, which depends on
+    # the working set only: the next iteration's equality step would give it again, bit
+    # for bit, and a zero step (to rounding), so that iteration goes straight to the
+    # multipliers
+    at_minimiser = False
     while it < maxit:
         it += 1
-        if not _equality_step(G, l, hv, nv, m):
-            return it, False, m
-        pmax = 0.0
-        for r in range(nv):
-            pmax = max(pmax, abs(G[_sc(_S_ZN + r)] - G[_sc(_S_Z + r)]))
-        if pmax <= tol_p:
+        if not at_minimiser:
+            if not _equality_step(G, l, hv, nv, m):
+                return it, False, m
+            pmax = 0.0
+            for r in range(nv):
+                pmax = max(pmax, abs(G[_sc(_S_ZN + r)] - G[_sc(_S_Z + r)]))
+            at_minimiser = pmax <= tol_p
+        if at_minimiser:
+            at_minimiser = False
             _multipliers(G, l, hv, nv, m)
             worst, qw = -tol_lam, -1
             for q in range(m):
@@ -561,7 +585,7 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
                 continue
             j = _S_CON + 6 * i
             v0, v1 = int(G[_sc(j)]), int(G[_sc(j + 1)])
-            if _block(G, m, v0)[1 if v1 != v0 else 0] >= 0:
+            if G[_sc(_S_FIX + (v0 // 2 if v1 != v0 else v0))] != 0.0:
                 continue            # the rotor is already fixed (its step is zero)
             ad = (G[_sc(j + 2)] * (G[_sc(_S_ZN + v0)] - G[_sc(_S_Z + v0)])
                   + G[_sc(j + 3)] * (G[_sc(_S_ZN + v1)] - G[_sc(_S_Z + v1)]))
@@ -576,6 +600,7 @@ def _active_set(G: np.ndarray, l: int, hv: int, nv: int, ncon: int, maxit: int,
             G[_sc(_S_INW + block)] = 1.0
             G[_sc(_S_WL + m)] = block
             m += 1
+        at_minimiser = block < 0
     return it, False, m
 
 
@@ -668,11 +693,9 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
         first = ncon
         if tilt:
             lo, hi = G[_sc(_S_WIN + 2 * i)], G[_sc(_S_WIN + 2 * i + 1)]
-            ncon = _tilt_polygon(G, ncon, i, lo, hi, R, rmin, K)
-            tc = 0.5 * (lo + hi)
-            rs = 0.5 * (max(rmin, 0.0) + R * math.cos(0.5 * (hi - lo) / K))
-            _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * math.sin(tc),
-                         rs * math.cos(tc))
+            ncon, st, ct, ch = _tilt_polygon(G, ncon, i, lo, hi, R, rmin, K)
+            rs = 0.5 * (max(rmin, 0.0) + R * ch)
+            _start_rotor(G, first, ncon, 2 * i, 2 * i + 1, rs * st, rs * ct)
             v0, v1 = 2 * i, 2 * i + 1
         else:
             ncon = _con(G, ncon, i, i, 1.0, 0.0, rmin, _FLOOR)

@@ -134,6 +134,9 @@ _S_WIN = _S_LAM + 8              # each rotor's tilt window (lo, hi)
 _S_WP = _S_WIN + 8               # the last saturated update's working set
 _S_FIX = _S_WP + 8               # per rotor: 1 where the working set fixes it
 _S_END = _S_FIX + L.NROTORS
+_AWARM_COUNT = G_AWARM + 2 * L.NROTORS
+"""The ``allocation_warm`` row holding the working set's count (after its up to 8
+members)."""
 assert _S_END <= GROUP["allocation_scratch"].size * W, "allocation scratch too small"
 
 
@@ -673,11 +676,11 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
     if _pinv_within_limits(G, l, pv, nv, R, rmin, amax, step):
         G[at(a0, l)], G[at(a0 + 1, l)] = STATUS_UNCONSTRAINED, 0.0
         G[at(a0 + 2, l)], G[at(a0 + 3, l)] = 0.0, 0.0
-        G[at(G_AWARM + 8, l)] = 0.0         # the next saturated update starts cold
+        G[at(_AWARM_COUNT, l)] = 0.0       # the next saturated update starts cold
         return
     # after a saturated update, start from its working set: consecutive updates mostly
     # share their active limits
-    mp = int(G[at(G_AWARM + 8, l)])
+    mp = int(G[at(_AWARM_COUNT, l)])
     for q in range(mp):
         G[_sc(_S_WP + q)] = G[at(G_AWARM + q, l)]
     # c = A^T W w, the polygons and the feasible start
@@ -708,7 +711,7 @@ def constrained_lane(G: np.ndarray, l: int) -> None:
     it, ok, m = _active_set(G, l, hv, nv, ncon, maxit, R, gscale, m)
     for q in range(m):
         G[at(G_AWARM + q, l)] = G[_sc(_S_WL + q)]
-    G[at(G_AWARM + 8, l)] = m
+    G[at(_AWARM_COUNT, l)] = m
     # commands, flags of the active limits, and the wrench error
     flags = int(G[at(G_CFLAGS, l)]) & FLAG_NO_THRUST
     for i in range(ncon):
@@ -833,11 +836,10 @@ def allocation_pass(G: np.ndarray, nl: int) -> None:
         # first, where the law's own pseudo-inverse command shows A^+ w within the limits:
         # no constrained_lane (the common case: this check vectorises over the lanes,
         # constrained_lane's _pinv_within_limits does not); it decides the others
-        nw = G_AWARM + 2 * L.NROTORS
         solve = False
         for l in range(nl):
             inside = G[at(m, l)] != 0.0 and _law_command_within_limits(G, l)
-            G[at(nw, l)] = 0.0 if inside else G[at(nw, l)]
+            G[at(_AWARM_COUNT, l)] = 0.0 if inside else G[at(_AWARM_COUNT, l)]
             G[at(G_ASOLVE, l)] = 0.0 if inside or G[at(m, l)] == 0.0 else 1.0
             solve = solve or G[at(G_ASOLVE, l)] != 0.0
         if solve:

@@ -297,8 +297,9 @@ def _tilt_polygon(G: np.ndarray, n: int, i: int, lo: float, hi: float, R: float,
     window's middle and ``cos`` of half a chord's angle. The directions ``lo + k d / 2``
     (``d`` a chord's angle: the chords' middles at odd ``k``, the window's middle at
     ``K``, its upper edge at ``2 K``) come from ``lo``'s by turning it through ``d / 2``
-    ``k`` times: two sine-cosine pairs per rotor instead of ``K + 3``. The turns' rounding
-    (some ``K`` units of the last place) moves a limit by about ``1e-15 n_max^2``."""
+    ``k`` times: two sine-cosine pairs per rotor instead of ``K + 3`` (``K + 4`` with a
+    lower speed limit). The turns' rounding (some ``K`` units of the last place) moves a
+    limit by about ``1e-15 n_max^2``."""
     v0, v1 = 2 * i, 2 * i + 1
     sl, cl = math.sin(lo), math.cos(lo)
     d2 = 0.5 * (hi - lo) / K

@@ -357,6 +357,9 @@ def _square_file(tmp_path: Path, shaping: str) -> str:
      "missing"),
     ('angular_speed_max_deg = 90.0\nangular_acceleration_max_deg = 0.0',
      "square:shaping.angular_acceleration_max_deg", "positive"),
+    # a degree key's value as the file gave it (checked in radians: -0.0524)
+    ('angular_speed_max_deg = -3.0\nangular_acceleration_max_deg = 60.0',
+     "square:shaping.angular_speed_max_deg", "must be positive, got -3.0"),
 ])
 def test_bad_shaping_is_one_line_from_a_file_and_from_the_command(tmp_path, capsys, shaping,
                                                                   key, problem) -> None:
@@ -367,6 +370,21 @@ def test_bad_shaping_is_one_line_from_a_file_and_from_the_command(tmp_path, caps
     assert f"reference.{key}" in str(e.value) and problem in str(e.value)
     rc, out, err = call(capsys, "run", f, "--no-plots", "--out", str(tmp_path / "o"))
     assert rc == 2 and len(err.strip().splitlines()) == 1 and f"reference.{key}" in err
+
+
+def test_a_bad_degree_value_is_shown_as_given(tmp_path, capsys) -> None:
+    # checked in radians by AttitudeSquare, shown in the file's degrees
+    f = tmp_path / "a.toml"
+    f.write_text('base = "tilt-attitude-60"\nname = "a"\n[reference]\namplitude_deg = -3.0\n')
+    with pytest.raises(rl.ConfigError,
+                       match=r"reference.amplitude_deg: must be positive, got -3.0$"):
+        rl.load_scenario(str(f))
+    rc, out, err = call(capsys, "run", "tilt-attitude-60", "--no-plots", "--out",
+                        str(tmp_path / "o"), "--set", "reference.amplitude_deg=-3")
+    assert rc == 2 and err.strip().endswith("reference.amplitude_deg: must be positive, got -3")
+    # from Python the value is radians, and so is the message
+    with pytest.raises(rl.ConfigError, match=r"amplitude: must be positive, got -0.05$"):
+        rl.AttitudeSquare(amplitude=-0.05, period=4.0, axes=("roll",))
 
 
 def test_shaping_with_t_start_and_bad_python_values_are_refused(tmp_path, capsys) -> None:

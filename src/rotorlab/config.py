@@ -27,7 +27,7 @@ import typing
 from typing import Any, Mapping
 
 from .errors import ConfigError
-from .validation import real
+from .validation import real, show
 
 
 def toml_key(f: dataclasses.Field) -> str:  # type: ignore[type-arg]
@@ -133,8 +133,20 @@ def from_table(cls: type, table: Mapping[str, Any], src: str, prefix: str = "",
         return cls(**kwargs)
     except ConfigError as e:
         if e.source == cls.__name__:        # found by cls.__post_init__
-            raise ConfigError(src, prefix + file_key(cls, e.key), e.problem) from None
+            raise ConfigError(src, prefix + file_key(cls, e.key),
+                              _as_given(cls, e, table, kwargs)) from None
         raise
+
+
+def _as_given(cls: type, e: ConfigError, table: Mapping[str, Any],
+              kwargs: Mapping[str, Any]) -> str:
+    """``e.problem`` with a degree key's value as the file gave it: ``cls.__post_init__``
+    checks the radians (``"got -0.05235987755982988"`` for ``-3`` deg)."""
+    for f in dataclasses.fields(cls):
+        if f.name == e.key and f.metadata.get("deg") and toml_key(f) in table:
+            return e.problem.replace(f"got {show(kwargs[f.name])}",
+                                     f"got {show(table[toml_key(f)])}")
+    return e.problem
 
 
 def file_key(cls: type, key: str) -> str:

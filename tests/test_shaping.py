@@ -345,7 +345,10 @@ def _square_file(tmp_path: Path, shaping: str) -> str:
      "min_jerk"),
     ('type = "min_jerk"\nspeed_max = 1.0\nacceleration_max = 1.0\njerk_max = 3.0',
      "shaping.jerk_max", "unknown key"),
-    ('type = "min_jerk"', "shaping.speed_max", "missing"),
+    # the pairs named as a file spells them
+    ('type = "min_jerk"', "shaping.speed_max", "missing: give speed_max and acceleration_max "
+     "(the position), or angular_speed_max_deg and angular_acceleration_max_deg (the "
+     "attitude)"),
     # an attitude square wave's (tilt-attitude-60: 60 deg steps, 8 s period)
     ('speed_max = 1.0\nacceleration_max = 1.0', "square:shaping.speed_max",
      "holds its position"),
@@ -382,9 +385,12 @@ def test_a_bad_degree_value_is_shown_as_given(tmp_path, capsys) -> None:
     rc, out, err = call(capsys, "run", "tilt-attitude-60", "--no-plots", "--out",
                         str(tmp_path / "o"), "--set", "reference.amplitude_deg=-3")
     assert rc == 2 and err.strip().endswith("reference.amplitude_deg: must be positive, got -3")
-    # from Python the value is radians, and so is the message
+    # from Python the value is radians, and so is the message; the fields keep their names
     with pytest.raises(rl.ConfigError, match=r"amplitude: must be positive, got -0.05$"):
         rl.AttitudeSquare(amplitude=-0.05, period=4.0, axes=("roll",))
+    with pytest.raises(rl.ConfigError, match=r"or angular_speed_max and "
+                       r"angular_acceleration_max \(the attitude\)"):
+        rl.MinJerk()
 
 
 def test_shaping_with_t_start_and_bad_python_values_are_refused(tmp_path, capsys) -> None:

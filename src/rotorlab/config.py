@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 import types
 import typing
 from typing import Any, Mapping
@@ -134,19 +135,40 @@ def from_table(cls: type, table: Mapping[str, Any], src: str, prefix: str = "",
     except ConfigError as e:
         if e.source == cls.__name__:        # found by cls.__post_init__
             raise ConfigError(src, prefix + file_key(cls, e.key),
-                              _as_given(cls, e, table, kwargs)) from None
+                              _in_file_terms(cls, e, table, kwargs)) from None
         raise
 
 
-def _as_given(cls: type, e: ConfigError, table: Mapping[str, Any],
-              kwargs: Mapping[str, Any]) -> str:
-    """``e.problem`` with a degree key's value as the file gave it: ``cls.__post_init__``
-    checks the radians (``"got -0.05235987755982988"`` for ``-3`` deg)."""
+def _in_file_terms(cls: type, e: ConfigError, table: Mapping[str, Any],
+                   kwargs: Mapping[str, Any]) -> str:
+    """``e.problem`` in the file's terms. ``cls.__post_init__`` names the Python fields and
+    checks a degree key's radians, so each field it names becomes its TOML key
+    (``angular_speed_max`` -> ``angular_speed_max_deg``, also in sub-tables:
+    ``_renamed_fields``), and the refused degree key's value is shown as the file gave it
+    (``got -3.0``, not ``got -0.05235987755982988``)."""
+    problem = e.problem
     for f in dataclasses.fields(cls):
         if f.name == e.key and f.metadata.get("deg") and toml_key(f) in table:
-            return e.problem.replace(f"got {show(kwargs[f.name])}",
-                                     f"got {show(table[toml_key(f)])}")
-    return e.problem
+            problem = problem.replace(f"got {show(kwargs[f.name])}",
+                                      f"got {show(table[toml_key(f)])}")
+    for name, key in _renamed_fields(cls).items():
+        problem = re.sub(rf"\b{name}\b", key, problem)
+    return problem
+
+
+def _renamed_fields(cls: type) -> dict[str, str]:
+    """The fields of ``cls`` and of its sub-tables' dataclasses whose TOML key is not their
+    name: ``{name: toml key}``; only names with an underscore, which a message's prose does
+    not use as words (``amplitude`` may be the word, ``angular_speed_max`` is the field)."""
+    out: dict[str, str] = {}
+    hints = _hints(cls)
+    for f in dataclasses.fields(cls):
+        if toml_key(f) != f.name and "_" in f.name:
+            out[f.name] = toml_key(f)
+        sub = config_type(hints[f.name])
+        if sub is not None:
+            out.update(_renamed_fields(sub))
+    return out
 
 
 def file_key(cls: type, key: str) -> str:

@@ -111,10 +111,8 @@ def compute_metrics(result: Any) -> dict[str, Any]:
     t = result.t
     eul = result.euler
     values = np.column_stack([result.position, eul]) if len(t) else np.zeros((0, 6))
-    refs = result.r[:, [L.R_POS0, L.R_POS0 + 1, L.R_POS0 + 2, L.R_ATT0, L.R_ATT0 + 1,
-                        L.R_ATT0 + 2]]
-    rates = result.r[:, [L.R_VEL0, L.R_VEL0 + 1, L.R_VEL0 + 2, L.R_ATT_RATE0,
-                         L.R_ATT_RATE0 + 1, L.R_ATT_RATE0 + 2]]
+    refs = np.concatenate([result.position_ref, result.euler_ref], axis=-1)
+    rates = np.concatenate([result.velocity_ref, result.euler_rate_ref], axis=-1)
     moving = sc.tracking_start is not None
     m: dict[str, Any] = {"status": result.status.label, "message": failure_message(result),
                          "scenario": sc.name, "duration_s": sc.duration,

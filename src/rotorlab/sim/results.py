@@ -521,8 +521,7 @@ class BatchResult(Recordings):
                 self.t, (B, len(self.t)))
             values = np.concatenate([self.position, self.euler], axis=-1)
             refs = np.concatenate([self.position_ref, self.euler_ref], axis=-1)
-            rates = self.r[..., [L.R_VEL0, L.R_VEL0 + 1, L.R_VEL0 + 2, L.R_ATT_RATE0,
-                                 L.R_ATT_RATE0 + 1, L.R_ATT_RATE0 + 2]]
+            rates = np.concatenate([self.velocity_ref, self.euler_rate_ref], axis=-1)
             for b in range(B):
                 k = int(self.n_recorded[b])
                 # up to the first non-finite sample (the state a divergence ends on)
